@@ -1,0 +1,28 @@
+"""Crowd simulation core: agent-state arrays, motion models and ``rollout``.
+
+Models (registered by name): "sfm" (Social Force Model), "hsfm" (Headed SFM with the
+study's total-force heading), "hsfm_original" (desired-force heading). All computations
+are float64 and batched over B independent crowds.
+"""
+
+from socialzoo.sim import force_models as _force_models  # noqa: F401  (registers models)
+from socialzoo.sim.models import MODELS, MotionModel, make_model, register_model
+from socialzoo.sim.obstacles import PackedObstacles, circle_to_polygon, pack_obstacles
+from socialzoo.sim.rollout import rollout
+from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState, wrap_angle
+
+__all__ = [
+    "MODELS",
+    "CrowdState",
+    "Drive",
+    "MotionModel",
+    "PackedObstacles",
+    "Recorder",
+    "RobotState",
+    "circle_to_polygon",
+    "make_model",
+    "pack_obstacles",
+    "register_model",
+    "rollout",
+    "wrap_angle",
+]

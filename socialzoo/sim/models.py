@@ -1,0 +1,152 @@
+"""Motion-model interface and registry.
+
+A motion model advances :class:`~socialzoo.sim.state.CrowdState` (B crowds of N agents)
+by a number of fixed substeps, in place. Models register under a name so that
+:func:`socialzoo.sim.rollout`, the environment and the configs pick them by string::
+
+    @register_model("my_model")
+    class MyModel(MotionModel):
+        defaults = {...}
+        def advance(self, state, n_substeps, dt, obstacles, drive, robot, recorder): ...
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from typing import ClassVar
+
+import numpy as np
+
+from socialzoo.sim.obstacles import PackedObstacles
+from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState
+
+MODELS: dict[str, type[MotionModel]] = {}
+
+
+def register_model(name: str) -> Callable[[type[MotionModel]], type[MotionModel]]:
+    """Class decorator registering a :class:`MotionModel` subclass under ``name``."""
+
+    def decorate(cls: type[MotionModel]) -> type[MotionModel]:
+        if name in MODELS:
+            raise ValueError(f"motion model {name!r} is already registered")
+        cls.name = name
+        MODELS[name] = cls
+        return cls
+
+    return decorate
+
+
+def make_model(name: str, params: Mapping[str, object] | None = None) -> MotionModel:
+    """Instantiate a registered model by name with parameter overrides.
+
+    Raises:
+        ValueError: unknown model name (listing the known ones) or bad parameter.
+    """
+    if name not in MODELS:
+        raise ValueError(f"unknown motion model {name!r}; known models: {sorted(MODELS)}")
+    return MODELS[name](params)
+
+
+class MotionModel(ABC):
+    """Base class: parameter handling plus the ``advance`` contract.
+
+    Class attributes:
+        defaults: parameter name -> default value (float, or str for options).
+        choices: option name -> allowed string values.
+        positive: numeric parameters that must be > 0 (others must be >= 0).
+    """
+
+    name: ClassVar[str] = ""
+    defaults: ClassVar[dict[str, float | str]] = {}
+    choices: ClassVar[dict[str, tuple[str, ...]]] = {}
+    positive: ClassVar[tuple[str, ...]] = ()
+    #: True when the model carries a real heading state (HSFM); otherwise the reported
+    #: heading is the velocity angle.
+    has_heading_state: ClassVar[bool] = False
+
+    def __init__(self, params: Mapping[str, object] | None = None) -> None:
+        self.params: dict[str, float | str] = resolve_params(
+            self.name, self.defaults, self.choices, self.positive, params
+        )
+
+    def prepare(self, state: CrowdState) -> None:
+        """Make a freshly built state consistent with this model (in place).
+
+        Models without a heading state report the velocity angle wherever an agent
+        moves (the given or goal-facing heading where it stands still).
+        """
+        if self.has_heading_state:
+            return
+        vx, vy = state.velocity[..., 0], state.velocity[..., 1]
+        moving = vx * vx + vy * vy > 1e-24
+        state.heading = np.where(moving, np.arctan2(vy, vx), state.heading)
+
+    @abstractmethod
+    def advance(
+        self,
+        state: CrowdState,
+        n_substeps: int,
+        dt: float,
+        obstacles: PackedObstacles,
+        drive: Drive | None = None,
+        robot: RobotState | None = None,
+        recorder: Recorder | None = None,
+    ) -> np.ndarray:
+        """Advance every crowd by ``n_substeps`` substeps of ``dt`` seconds, in place.
+
+        Args:
+            state: the crowds, modified in place.
+            n_substeps: number of substeps (>= 0).
+            dt: substep length (s).
+            obstacles: packed static obstacles (shared by all crowds).
+            drive: externally given preferred velocities; None: all scripted.
+            robot: the robot, moved by ``velocity * dt`` per substep (in place) and, where
+                visible, seen by the humans; None: no robot.
+            recorder: per-substep buffers to fill; None: no recording.
+
+        Returns:
+            [B] smallest robot-human surface distance (m) after any substep (negative
+            when overlapping; +inf without a robot or humans).
+        """
+
+
+def resolve_params(
+    model: str,
+    defaults: Mapping[str, float | str],
+    choices: Mapping[str, tuple[str, ...]],
+    positive: tuple[str, ...],
+    overrides: Mapping[str, object] | None,
+) -> dict[str, float | str]:
+    """Merge ``overrides`` into ``defaults``, validating names and values.
+
+    Raises:
+        ValueError: unknown name (listing the valid ones), option value not among its
+            choices, non-numeric / non-finite / out-of-range numeric value.
+    """
+    resolved = dict(defaults)
+    for key, value in (overrides or {}).items():
+        if key not in defaults:
+            raise ValueError(
+                f"unknown parameter {key!r} for model {model!r}; valid: {sorted(defaults)}"
+            )
+        if key in choices:
+            if value not in choices[key]:
+                raise ValueError(
+                    f"parameter {key!r} of model {model!r} must be one of {choices[key]}, "
+                    f"got {value!r}"
+                )
+            resolved[key] = value  # type: ignore[assignment]
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+            raise ValueError(f"parameter {key!r} of model {model!r} must be a number, got {value!r}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise ValueError(f"parameter {key!r} of model {model!r} must be finite, got {value!r}")
+        if key in positive and number <= 0.0:
+            raise ValueError(f"parameter {key!r} of model {model!r} must be > 0, got {value!r}")
+        if number < 0.0:
+            raise ValueError(f"parameter {key!r} of model {model!r} must be >= 0, got {value!r}")
+        resolved[key] = number
+    return resolved
