@@ -1,3 +1,36 @@
-"""socialzoo: social robot navigation among simulated crowds (ORCA, SFM, HSFM)."""
+"""socialzoo: social robot navigation among simulated crowds (ORCA, SFM, HSFM).
+
+    import socialzoo
+    env = socialzoo.parallel_env(scenario="cc", human_model="hsfm", n_humans=5)
+    observations, infos = env.reset(seed=1000)
+
+``socialzoo.env(...)`` is the same environment through PettingZoo's AEC API, and
+``gymnasium.make("socialzoo/SocialNav-v0", ...)`` the robot-only Gymnasium view.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
 
 __version__ = "0.1.0"
+
+gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv")
+
+
+def parallel_env(**options: Any):
+    """The PettingZoo ParallelEnv; options are the fields of :class:`socialzoo.envs.EnvConfig`."""
+    from socialzoo.envs.parallel import SocialNavParallelEnv
+
+    return SocialNavParallelEnv(**options)
+
+
+def env(**options: Any):
+    """The same environment through PettingZoo's AEC API (``parallel_to_aec``)."""
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    return parallel_to_aec(parallel_env(**options))
+
+
+__all__ = ["__version__", "env", "parallel_env"]

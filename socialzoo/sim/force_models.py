@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from socialzoo.sim.hsfm import HSFM_CHOICES, HSFM_DEFAULTS, hsfm_advance
+from socialzoo.sim.hsfm import HSFM_CHOICES, HSFM_DEFAULTS, hsfm_advance, hsfm_advance_parallel
 from socialzoo.sim.models import MotionModel, register_model
 from socialzoo.sim.obstacles import PackedObstacles
-from socialzoo.sim.sfm import SFM_CHOICES, SFM_DEFAULTS, sfm_advance
+from socialzoo.sim.sfm import SFM_CHOICES, SFM_DEFAULTS, sfm_advance, sfm_advance_parallel
 from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState
+from socialzoo.sim.substep import thread_chunks
 
 _FORCE_POSITIVE = ("mass", "tau", "B", "D")
 
@@ -58,9 +59,11 @@ class SocialForceModel(MotionModel):
     def advance(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
                 recorder=None):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
-        sfm_advance(
-            state.position, state.velocity, state.heading, state.angular_velocity, state.goal,
-            state.radius, state.v_max, drive.pref_velocity, drive.given,
+        chunks = thread_chunks(state.batch_size)
+        kernel = sfm_advance_parallel if chunks > 1 else sfm_advance
+        kernel(
+            chunks, state.position, state.velocity, state.heading, state.angular_velocity,
+            state.goal, state.radius, state.v_max, drive.pref_velocity, drive.given,
             robot.position, robot.velocity, robot.radius, robot.visible, has_robot,
             obstacles.circles, obstacles.edges, obstacles.edge_owner, obstacles.polyline_closed,
             n_substeps, dt, *_force_args(self.params),
@@ -81,8 +84,10 @@ class _HeadedSocialForceModel(MotionModel):
                 recorder=None):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
         p = self.params
-        hsfm_advance(
-            state.position, state.velocity, state.heading, state.angular_velocity,
+        chunks = thread_chunks(state.batch_size)
+        kernel = hsfm_advance_parallel if chunks > 1 else hsfm_advance
+        kernel(
+            chunks, state.position, state.velocity, state.heading, state.angular_velocity,
             state.body_velocity, state.goal, state.radius, state.v_max,
             drive.pref_velocity, drive.given,
             robot.position, robot.velocity, robot.radius, robot.visible, has_robot,

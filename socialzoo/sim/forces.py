@@ -28,6 +28,8 @@ from socialzoo.sim.fastexp import exp
 #: happens for agents placed exactly on top of each other.
 COINCIDENT_EPS = 1e-12
 
+TWO_PI = 2.0 * math.pi
+
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def pair_force(pix, piy, vix, viy, pjx, pjy, vjx, vjy, r_ij, a, b, c, d, k1, k2):
@@ -182,31 +184,34 @@ def desired_velocity(px, py, gx, gy, v0, radius):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def wrap(angle):
-    """Wrap an angle (rad) into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    """Wrap an angle (rad) into [-pi, pi) (floor form: much cheaper than fmod)."""
+    return angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
 
 
 @nb.njit(cache=True)
-def pair_buffers(n_batch, n_agents):
-    """Scratch arrays for :func:`pair_forces` ([B * N(N-1)/2] each)."""
-    m = n_batch * (n_agents * (n_agents - 1) // 2)
+def pair_buffers(n_batch, n_agents, with_robot):
+    """Scratch arrays for :func:`interaction_forces` (one row per evaluated pair)."""
+    m = n_batch * (n_agents * (n_agents - 1) // 2 + (n_agents if with_robot else 0))
     return (np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m),
             np.empty(m))
 
 
 @nb.njit(cache=True, error_model="numpy")
-def pair_forces(pos, vel, radius, a, b, c, d, k1, k2, buffers, out):
-    """Sum of the pair forces (N) on every agent of B crowds, written into ``out`` [B,N,2].
+def interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_seen,
+                       has_robot, a, b, c, d, k1, k2, buffers, out, b0, b1):
+    """Pair forces (N) on every agent of crowds b0..b1-1, written into ``out`` [B,N,2].
 
-    Each unordered pair is evaluated once (f_ji = -f_ij exactly). The pairs of all crowds
-    are laid out flat and evaluated in one long loop that LLVM vectorises; the sums are
-    then accumulated in a fixed order, so results are deterministic.
+    Each unordered human pair is evaluated once (f_ji = -f_ij exactly); with a robot, each
+    human also gets the robot's pair force where ``robot_seen[b]`` (the robot itself is
+    never pushed). All pairs of the chunk are laid out flat and evaluated in one long loop
+    that LLVM vectorises; the sums are then accumulated in a fixed order (for agent i:
+    pairs with j < i, then j > i, then the robot), so results are deterministic and
+    independent of how crowds are batched.
     """
-    n_batch = pos.shape[0]
     n = pos.shape[1]
     dxs, dys, dvxs, dvys, rs, fxs, fys = buffers
     k = 0
-    for bi in range(n_batch):
+    for bi in range(b0, b1):
         for i in range(n):
             pix = pos[bi, i, 0]
             piy = pos[bi, i, 1]
@@ -220,23 +225,31 @@ def pair_forces(pos, vel, radius, a, b, c, d, k1, k2, buffers, out):
                 dvys[k] = vel[bi, j, 1] - viy
                 rs[k] = ri + radius[bi, j]
                 k += 1
-    for k in range(dxs.shape[0]):
-        dx = dxs[k]
-        dy = dys[k]
+        if has_robot:
+            for i in range(n):
+                dxs[k] = pos[bi, i, 0] - robot_pos[bi, 0]
+                dys[k] = pos[bi, i, 1] - robot_pos[bi, 1]
+                dvxs[k] = robot_vel[bi, 0] - vel[bi, i, 0]
+                dvys[k] = robot_vel[bi, 1] - vel[bi, i, 1]
+                rs[k] = radius[bi, i] + robot_radius[bi]
+                k += 1
+    for q in range(k):
+        dx = dxs[q]
+        dy = dys[q]
         dist = math.sqrt(dx * dx + dy * dy)
         coincident = dist <= COINCIDENT_EPS
         safe = dist if not coincident else 1.0
         nx = dx / safe if not coincident else 1.0
         ny = dy / safe if not coincident else 0.0
-        x = rs[k] - dist
+        x = rs[q] - dist
         overlap = max(x, 0.0)
-        dv_t = -dvxs[k] * ny + dvys[k] * nx
+        dv_t = -dvxs[q] * ny + dvys[q] * nx
         radial = a * exp(x / b) + k1 * overlap
         tangential = c * exp(x / d) + k2 * overlap * dv_t
-        fxs[k] = radial * nx - tangential * ny
-        fys[k] = radial * ny + tangential * nx
+        fxs[q] = radial * nx - tangential * ny
+        fys[q] = radial * ny + tangential * nx
     k = 0
-    for bi in range(n_batch):
+    for bi in range(b0, b1):
         for i in range(n):
             out[bi, i, 0] = 0.0
             out[bi, i, 1] = 0.0
@@ -251,3 +264,33 @@ def pair_forces(pos, vel, radius, a, b, c, d, k1, k2, buffers, out):
                 k += 1
             out[bi, i, 0] += sx
             out[bi, i, 1] += sy
+        if has_robot:
+            seen = robot_seen[bi]
+            for i in range(n):
+                if seen:
+                    out[bi, i, 0] += fxs[k]
+                    out[bi, i, 1] += fys[k]
+                k += 1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
+                        a, b, c, d, k1, k2, obstacle_mean, out, b0, b1):
+    """Add every static obstacle's force to ``out`` [B,N,2] for crowds b0..b1-1."""
+    if circles.shape[0] + edges.shape[0] == 0:
+        return
+    for bi in range(b0, b1):
+        for i in range(pos.shape[1]):
+            ox, oy = obstacle_force(pos[bi, i, 0], pos[bi, i, 1], vel[bi, i, 0], vel[bi, i, 1],
+                                    radius[bi, i], circles, edges, edge_owner, polyline_closed,
+                                    a, b, c, d, k1, k2, obstacle_mean)
+            out[bi, i, 0] += ox
+            out[bi, i, 1] += oy
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def chunk_bounds(n_batch, n_chunks, chunk):
+    """[b0, b1) crowds of chunk ``chunk`` when B crowds are split into ``n_chunks``."""
+    size = (n_batch + n_chunks - 1) // n_chunks
+    b0 = min(chunk * size, n_batch)
+    return b0, min(b0 + size, n_batch)

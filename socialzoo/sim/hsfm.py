@@ -8,7 +8,8 @@ F_soc (pairs and visible robot) and F_obs (static obstacles), each substep:
     u_o    = k_o (F_obs + F_soc) . r_o - k_d v_o
     F      = F_d                      ("hsfm_original": the desired force)
            = F_d + F_obs + F_soc      ("hsfm": the study's modified heading)
-    theta_d = angle(F),  k_theta = I k_lambda |F|,  k_omega = I (1 + alpha) sqrt(k_lambda |F| / alpha)
+    theta_d = angle(F),  k_theta = I k_lambda |F|,
+    k_omega = I (1 + alpha) sqrt(k_lambda |F| / alpha)
     torque = -k_theta wrap(theta - theta_d) - k_omega omega,   I = inertia_factor m r^2
 
 then explicit Euler in the reference software's order:
@@ -24,9 +25,16 @@ import math
 import numba as nb
 import numpy as np
 
-from socialzoo.sim.forces import desired_velocity, pair_buffers, pair_forces, wrap
-from socialzoo.sim.sfm import SFM_CHOICES, SFM_DEFAULTS, add_robot_and_obstacle_forces
-from socialzoo.sim.substep import finish_substep
+from socialzoo.sim.forces import (
+    add_obstacle_forces,
+    chunk_bounds,
+    desired_velocity,
+    interaction_forces,
+    pair_buffers,
+    wrap,
+)
+from socialzoo.sim.sfm import SFM_CHOICES, SFM_DEFAULTS
+from socialzoo.sim.substep import finish_substeps
 
 HSFM_DEFAULTS: dict[str, float | str] = {
     **SFM_DEFAULTS,
@@ -41,26 +49,24 @@ HSFM_CHOICES = SFM_CHOICES
 
 
 @nb.njit(cache=True, error_model="numpy")
-def hsfm_advance(pos, vel, heading, omega, body_vel, goal, radius, v_max, pref_vel, pref_given,
-                 robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
-                 circles, edges, edge_owner, polyline_closed,
-                 n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
-                 k_o, k_d, alpha, k_lambda, inertia_factor, total_force_heading,
-                 min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
-    """Advance B crowds by ``n_substeps`` HSFM substeps in place (arrays [B, N, ...])."""
-    n_batch = pos.shape[0]
+def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max, pref_vel,
+                pref_given, robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
+                circles, edges, edge_owner, polyline_closed,
+                n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
+                k_o, k_d, alpha, k_lambda, inertia_factor, total_force_heading,
+                min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+    """Advance crowds b0..b1-1 by ``n_substeps`` HSFM substeps in place."""
     n = pos.shape[1]
-    f_int = np.empty((n_batch, n, 2))  # interaction forces: pairs + robot + obstacles
-    buffers = pair_buffers(n_batch, n)
+    f_int = np.empty((pos.shape[0], n, 2))  # interaction forces: pairs + robot + obstacles
+    buffers = pair_buffers(b1 - b0, n, has_robot)
     cos_th = np.cos(heading)
     sin_th = np.sin(heading)
     for s in range(n_substeps):
-        pair_forces(pos, vel, radius, a, b, c, d, k1, k2, buffers, f_int)
-        add_robot_and_obstacle_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius,
-                                      robot_visible, has_robot, circles, edges, edge_owner,
-                                      polyline_closed, a, b, c, d, k1, k2, obstacle_mean,
-                                      f_int)
-        for bi in range(n_batch):
+        interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_visible,
+                           has_robot, a, b, c, d, k1, k2, buffers, f_int, b0, b1)
+        add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
+                            a, b, c, d, k1, k2, obstacle_mean, f_int, b0, b1)
+        for bi in range(b0, b1):
             for i in range(n):
                 if pref_given[bi, i]:
                     vdx = pref_vel[bi, i, 0]
@@ -120,7 +126,21 @@ def hsfm_advance(pos, vel, heading, omega, body_vel, goal, radius, v_max, pref_v
                 sin_th[bi, i] = sth
                 vel[bi, i, 0] = cth * vf - sth * vo
                 vel[bi, i, 1] = sth * vf + cth * vo
-        for bi in range(n_batch):
-            finish_substep(bi, s, pos[bi], vel[bi], heading[bi], omega[bi], robot_pos[bi],
-                           robot_vel[bi], robot_radius[bi], radius[bi], dt, has_robot,
-                           min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega)
+        finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
+                       radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
+                       rec_omega)
+
+
+@nb.njit(cache=True)
+def hsfm_advance(n_chunks, *args):
+    """Advance B crowds (arrays [B, N, ...]) by HSFM substeps in place, serially."""
+    _hsfm_chunk(0, args[0].shape[0], *args)
+
+
+@nb.njit(cache=True, parallel=True)
+def hsfm_advance_parallel(n_chunks, *args):
+    """As :func:`hsfm_advance`, with the crowds split into ``n_chunks`` parallel chunks."""
+    n_batch = args[0].shape[0]
+    for chunk in nb.prange(n_chunks):
+        b0, b1 = chunk_bounds(n_batch, n_chunks, chunk)
+        _hsfm_chunk(b0, b1, *args)

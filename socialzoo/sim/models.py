@@ -13,6 +13,7 @@ by a number of fixed substeps, in place. Models register under a name so that
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from typing import ClassVar
@@ -83,6 +84,20 @@ class MotionModel(ABC):
         moving = vx * vx + vy * vy > 1e-24
         state.heading = np.where(moving, np.arctan2(vy, vx), state.heading)
 
+    def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
+                        v_max: np.ndarray) -> np.ndarray:
+        """The preferred velocity [..., 2] (m/s) a scripted agent tracks at ``position``.
+
+        Force models: v0 * e_goal, and 0 within the agent's radius of its goal (where their
+        desired force is switched off). Models with another rule override this. The
+        environment treats an external action equal to this intent (to 1e-5 m/s) as
+        "scripted", so the model keeps re-computing it every substep as the reference does.
+        """
+        offset = goal - position
+        dist = np.linalg.norm(offset, axis=-1, keepdims=True)
+        active = (dist >= radius[..., None]) & (dist > 1e-12)
+        return np.where(active, v_max[..., None] * offset / np.where(active, dist, 1.0), 0.0)
+
     @abstractmethod
     def advance(
         self,
@@ -139,8 +154,9 @@ def resolve_params(
                 )
             resolved[key] = value  # type: ignore[assignment]
             continue
-        if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-            raise ValueError(f"parameter {key!r} of model {model!r} must be a number, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(
+                f"parameter {key!r} of model {model!r} must be a number, got {value!r}")
         number = float(value)
         if not math.isfinite(number):
             raise ValueError(f"parameter {key!r} of model {model!r} must be finite, got {value!r}")

@@ -131,6 +131,8 @@ def pack_obstacles(obstacles: Sequence[Mapping] | PackedObstacles | None) -> Pac
     """
     if isinstance(obstacles, PackedObstacles):
         return obstacles
+    if not obstacles:
+        return NO_OBSTACLES
     circles: list[tuple[float, float, float]] = []
     edges: list[tuple[float, float, float, float]] = []
     owner: list[int] = []
@@ -159,3 +161,10 @@ def pack_obstacles(obstacles: Sequence[Mapping] | PackedObstacles | None) -> Pac
         polyline_closed=np.asarray(closed, dtype=np.bool_),
         polygons=tuple(polygons),
     )
+
+
+#: The shared empty obstacle set (packing nothing always returns this object).
+NO_OBSTACLES = PackedObstacles(
+    circles=np.zeros((0, 3)), edges=np.zeros((0, 4)), edge_owner=np.zeros(0, dtype=np.int64),
+    polyline_closed=np.zeros(0, dtype=np.bool_), polygons=(),
+)

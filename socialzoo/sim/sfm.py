@@ -23,14 +23,14 @@ import numba as nb
 import numpy as np
 
 from socialzoo.sim.forces import (
+    add_obstacle_forces,
+    chunk_bounds,
     desired_velocity,
-    obstacle_force,
+    interaction_forces,
     pair_buffers,
-    pair_force,
-    pair_forces,
     wrap,
 )
-from socialzoo.sim.substep import finish_substep
+from socialzoo.sim.substep import finish_substeps
 
 #: Reference-software defaults (SI units); each can be overridden via ``params``.
 SFM_DEFAULTS: dict[str, float | str] = {
@@ -57,9 +57,9 @@ def velocity_heading(vx, vy, old_heading):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def update_velocity_heading(vel, heading, omega, elapsed):
+def update_velocity_heading(vel, heading, omega, elapsed, b0, b1):
     """Set heading to the velocity angle and omega to its wrapped change over ``elapsed`` s."""
-    for bi in range(vel.shape[0]):
+    for bi in range(b0, b1):
         for i in range(vel.shape[1]):
             new_heading = velocity_heading(vel[bi, i, 0], vel[bi, i, 1], heading[bi, i])
             omega[bi, i] = wrap(new_heading - heading[bi, i]) / elapsed
@@ -67,53 +67,22 @@ def update_velocity_heading(vel, heading, omega, elapsed):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def add_robot_and_obstacle_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius,
-                                  robot_visible, has_robot, circles, edges, edge_owner,
-                                  polyline_closed, a, b, c, d, k1, k2, obstacle_mean, force):
-    """Add the visible robot's pair force and the obstacle forces to ``force`` [B,N,2]."""
-    has_obstacles = circles.shape[0] + edges.shape[0] > 0
-    for bi in range(pos.shape[0]):
-        robot_seen = has_robot and robot_visible[bi]
-        for i in range(pos.shape[1]):
-            if robot_seen:
-                fx, fy = pair_force(pos[bi, i, 0], pos[bi, i, 1], vel[bi, i, 0], vel[bi, i, 1],
-                                    robot_pos[bi, 0], robot_pos[bi, 1], robot_vel[bi, 0],
-                                    robot_vel[bi, 1], radius[bi, i] + robot_radius[bi],
-                                    a, b, c, d, k1, k2)
-                force[bi, i, 0] += fx
-                force[bi, i, 1] += fy
-            if has_obstacles:
-                ox, oy = obstacle_force(pos[bi, i, 0], pos[bi, i, 1], vel[bi, i, 0],
-                                        vel[bi, i, 1], radius[bi, i], circles, edges,
-                                        edge_owner, polyline_closed, a, b, c, d, k1, k2,
-                                        obstacle_mean)
-                force[bi, i, 0] += ox
-                force[bi, i, 1] += oy
-
-
-@nb.njit(cache=True, error_model="numpy")
-def sfm_advance(pos, vel, heading, omega, goal, radius, v_max, pref_vel, pref_given,
-                robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
-                circles, edges, edge_owner, polyline_closed,
-                n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
-                min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
-    """Advance B crowds by ``n_substeps`` SFM substeps in place (arrays [B, N, ...]).
-
-    The heading (velocity angle) and its rate are updated every substep when recording,
-    otherwise once at the end over the whole call.
-    """
-    n_batch = pos.shape[0]
+def _sfm_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, pref_given,
+               robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
+               circles, edges, edge_owner, polyline_closed,
+               n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
+               min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+    """Advance crowds b0..b1-1 by ``n_substeps`` SFM substeps in place."""
     n = pos.shape[1]
-    force = np.empty((n_batch, n, 2))
-    buffers = pair_buffers(n_batch, n)
+    force = np.empty((pos.shape[0], n, 2))
+    buffers = pair_buffers(b1 - b0, n, has_robot)
     recording = rec_pos.shape[0] > 0
     for s in range(n_substeps):
-        pair_forces(pos, vel, radius, a, b, c, d, k1, k2, buffers, force)
-        add_robot_and_obstacle_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius,
-                                      robot_visible, has_robot, circles, edges, edge_owner,
-                                      polyline_closed, a, b, c, d, k1, k2, obstacle_mean,
-                                      force)
-        for bi in range(n_batch):
+        interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_visible,
+                           has_robot, a, b, c, d, k1, k2, buffers, force, b0, b1)
+        add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
+                            a, b, c, d, k1, k2, obstacle_mean, force, b0, b1)
+        for bi in range(b0, b1):
             for i in range(n):
                 if pref_given[bi, i]:
                     vdx = pref_vel[bi, i, 0]
@@ -143,10 +112,24 @@ def sfm_advance(pos, vel, heading, omega, goal, radius, v_max, pref_vel, pref_gi
                 vel[bi, i, 0] = nvx
                 vel[bi, i, 1] = nvy
         if recording:
-            update_velocity_heading(vel, heading, omega, dt)
-        for bi in range(n_batch):
-            finish_substep(bi, s, pos[bi], vel[bi], heading[bi], omega[bi], robot_pos[bi],
-                           robot_vel[bi], robot_radius[bi], radius[bi], dt, has_robot,
-                           min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega)
+            update_velocity_heading(vel, heading, omega, dt, b0, b1)
+        finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
+                       radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
+                       rec_omega)
     if not recording and n_substeps > 0:
-        update_velocity_heading(vel, heading, omega, n_substeps * dt)
+        update_velocity_heading(vel, heading, omega, n_substeps * dt, b0, b1)
+
+
+@nb.njit(cache=True)
+def sfm_advance(n_chunks, *args):
+    """Advance B crowds (arrays [B, N, ...]) by SFM substeps in place, serially."""
+    _sfm_chunk(0, args[0].shape[0], *args)
+
+
+@nb.njit(cache=True, parallel=True)
+def sfm_advance_parallel(n_chunks, *args):
+    """As :func:`sfm_advance`, with the crowds split into ``n_chunks`` parallel chunks."""
+    n_batch = args[0].shape[0]
+    for chunk in nb.prange(n_chunks):
+        b0, b1 = chunk_bounds(n_batch, n_chunks, chunk)
+        _sfm_chunk(b0, b1, *args)

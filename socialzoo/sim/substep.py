@@ -6,15 +6,15 @@ import math
 
 import numba as nb
 
+#: Batches with at least this many crowds are split across numba's threads.
+PARALLEL_MIN_CROWDS = 8
 
-@nb.njit(cache=True)
+
+@nb.njit(cache=True, error_model="numpy")
 def finish_substep(b, s, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius, radius,
                    dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
-    """Move the robot (p += u dt), track the robot-human surface distance, record.
-
-    ``pos`` etc. are the arrays of crowd ``b`` after substep ``s``; ``min_robot_dist[b]``
-    keeps the smallest surface distance (m, negative when overlapping) seen so far.
-    """
+    """Per-crowd form of :func:`finish_substeps` for kernels that loop crowd by crowd:
+    ``pos`` etc. are the [N, ...] arrays of crowd ``b``, ``robot_pos``/``robot_vel`` its [2]."""
     if has_robot:
         robot_pos[0] += robot_vel[0] * dt
         robot_pos[1] += robot_vel[1] * dt
@@ -22,9 +22,7 @@ def finish_substep(b, s, pos, vel, heading, omega, robot_pos, robot_vel, robot_r
         for i in range(pos.shape[0]):
             dx = pos[i, 0] - robot_pos[0]
             dy = pos[i, 1] - robot_pos[1]
-            gap = math.sqrt(dx * dx + dy * dy) - radius[i] - robot_radius
-            if gap < best:
-                best = gap
+            best = min(best, math.sqrt(dx * dx + dy * dy) - radius[i] - robot_radius)
         min_robot_dist[b] = best
     if rec_pos.shape[0] > 0:
         for i in range(pos.shape[0]):
@@ -34,3 +32,42 @@ def finish_substep(b, s, pos, vel, heading, omega, robot_pos, robot_vel, robot_r
             rec_vel[s, b, i, 1] = vel[i, 1]
             rec_heading[s, b, i] = heading[i]
             rec_omega[s, b, i] = omega[i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
+                   radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
+                   rec_omega):
+    """For crowds b0..b1-1 after substep ``s``: move the robot (p += u dt), lower
+    ``min_robot_dist[b]`` to the smallest robot-human surface distance (m, negative when
+    overlapping), and fill the recorder when it is not empty."""
+    n = pos.shape[1]
+    for bi in range(b0, b1):
+        if has_robot:
+            rx = robot_pos[bi, 0] + robot_vel[bi, 0] * dt
+            ry = robot_pos[bi, 1] + robot_vel[bi, 1] * dt
+            robot_pos[bi, 0] = rx
+            robot_pos[bi, 1] = ry
+            best = min_robot_dist[bi]
+            rr = robot_radius[bi]
+            for i in range(n):
+                dx = pos[bi, i, 0] - rx
+                dy = pos[bi, i, 1] - ry
+                gap = math.sqrt(dx * dx + dy * dy) - radius[bi, i] - rr
+                best = min(best, gap)
+            min_robot_dist[bi] = best
+        if rec_pos.shape[0] > 0:
+            for i in range(n):
+                rec_pos[s, bi, i, 0] = pos[bi, i, 0]
+                rec_pos[s, bi, i, 1] = pos[bi, i, 1]
+                rec_vel[s, bi, i, 0] = vel[bi, i, 0]
+                rec_vel[s, bi, i, 1] = vel[bi, i, 1]
+                rec_heading[s, bi, i] = heading[bi, i]
+                rec_omega[s, bi, i] = omega[bi, i]
+
+
+def thread_chunks(n_batch: int) -> int:
+    """How many chunks to split B crowds into (1: run serially)."""
+    if n_batch < PARALLEL_MIN_CROWDS:
+        return 1
+    return max(1, min(nb.get_num_threads(), n_batch))

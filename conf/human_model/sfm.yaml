@@ -1,0 +1,3 @@
+# Human motion model 'sfm' (socialzoo.sim); params override the spec defaults by name.
+name: sfm
+params: {}

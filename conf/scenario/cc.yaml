@@ -1,0 +1,3 @@
+# Scenario 'cc' (socialzoo.scenarios); params override the generator's defaults.
+name: cc
+params: {}

@@ -1,0 +1,3 @@
+# Scenario 'ccso' (socialzoo.scenarios); params override the generator's defaults.
+name: ccso
+params: {}

@@ -1,0 +1,3 @@
+# Scenario 'pet' (socialzoo.scenarios); params override the generator's defaults.
+name: pet
+params: {}

@@ -1,0 +1,3 @@
+# Scenario 'pt' (socialzoo.scenarios); params override the generator's defaults.
+name: pt
+params: {}

@@ -1,0 +1,3 @@
+# Scenario 'rc' (socialzoo.scenarios); params override the generator's defaults.
+name: rc
+params: {}

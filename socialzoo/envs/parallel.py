@@ -1,0 +1,206 @@
+"""The PettingZoo ``ParallelEnv``: the robot and every human as agents.
+
+Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one robot decision
+(0.25 s) during which the humans are integrated at 0.01 s substeps.
+
+* The robot's action is required (a velocity, (v, omega) for a unicycle, or one of the 81
+  discrete actions).
+* A human's action is its intent, the preferred velocity its motion model tracks during
+  the step. Humans left out of ``actions`` are driven by their scripted policy (as in the
+  reference software), so by default the crowd is scripted; pass actions for any subset
+  to hand those humans to an external or learned policy. ``external_humans=[...]`` makes
+  the env *require* actions for the named humans. An action equal to the scripted intent
+  (:class:`socialzoo.policies.ScriptedHuman`) is tracked exactly as the scripted crowd.
+* An episode ends for all agents at once (robot collision, goal, or time limit); humans
+  never end on their own. Rewards: the robot's per :mod:`socialzoo.envs.reward`; humans get
+  0 unless externally driven (progress to their goal, -0.25 per overlap).
+* ``infos["robot"]`` holds ``outcome``, ``time``, ``min_distance`` (closest surface distance
+  over the step's substeps) and ``discounted_return``; at the end of an episode also
+  ``episode``: the study's metrics (:func:`socialzoo.metrics.episode_metrics`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from socialzoo.envs import spaces as sz_spaces
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.core import SocialNavCore
+from socialzoo.envs.reward import OUTCOME_NAMES
+from socialzoo.metrics import episode_metrics
+
+
+class SocialNavParallelEnv(ParallelEnv):
+    """Social navigation among a simulated crowd (see the module docstring)."""
+
+    metadata = {"name": "socialzoo_v0", "render_modes": ["rgb_array", "human"],
+                "render_fps": 4, "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig | None = None, **options: Any) -> None:
+        if config is not None and options:
+            raise ValueError("pass either an EnvConfig or keyword options, not both")
+        self.config = config if config is not None else EnvConfig.from_kwargs(**options)
+        self.render_mode = self.config.render_mode
+        self.core = SocialNavCore(self.config, batch_size=1, record=True)
+        self.possible_agents = ["robot", *self.config.human_names]
+        self.agents: list[str] = []
+        self._human_index = {name: i for i, name in enumerate(self.config.human_names)}
+        n = self.config.n_humans
+        self._human_action = np.zeros((1, n, 2))
+        self._human_given = np.zeros((1, n), dtype=bool)
+        self._dtype = np.dtype(self.config.obs_dtype)
+        self._window = None
+        robot_obs = sz_spaces.robot_observation_space(self.config)
+        human_obs = sz_spaces.human_observation_space(self.config)
+        robot_act = sz_spaces.robot_action_space(self.config)
+        human_act = sz_spaces.human_action_space(self.config)
+        self._observation_spaces = {a: robot_obs if a == "robot" else human_obs
+                                    for a in self.possible_agents}
+        self._action_spaces = {a: robot_act if a == "robot" else human_act
+                               for a in self.possible_agents}
+
+    # -- spaces -----------------------------------------------------------------------------
+
+    def observation_space(self, agent: str):
+        self._check_agent(agent)
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str):
+        self._check_agent(agent)
+        return self._action_spaces[agent]
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; agents are 'robot' and "
+                             f"'human_0' .. 'human_{self.config.n_humans - 1}'")
+
+    # -- API --------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        self.core.reset(0, seed=seed)
+        self.agents = list(self.possible_agents)
+        infos = {agent: {} for agent in self.agents}
+        return self._observations(), infos
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset() before step()")
+        if not isinstance(actions, dict):
+            raise ValueError("actions must be a dict agent -> action, got "
+                             f"{type(actions).__name__}")
+        unknown = [a for a in actions if a not in self._human_index and a != "robot"]
+        if unknown:
+            raise ValueError(f"actions for unknown agents {unknown}; agents are 'robot' and "
+                             f"'human_0' .. 'human_{self.config.n_humans - 1}'")
+        if "robot" not in actions:
+            raise ValueError("the robot's action is required in every step")
+        robot_action = sz_spaces.check_robot_action(self.config, actions["robot"])
+        self._human_given[:] = False
+        for name, action in actions.items():
+            if name == "robot":
+                continue
+            i = self._human_index[name]
+            self._human_action[0, i] = sz_spaces.check_vector_action(name, action)
+            self._human_given[0, i] = True
+        missing = [h for h in self.config.external_humans
+                   if not self._human_given[0, self._human_index[h]]]
+        if missing:
+            raise ValueError(f"external_humans {missing} need an action in every step")
+        result = self.core.step(robot_action[None], self._human_action, self._human_given)
+        done = bool(result.terminated[0] or result.truncated[0])
+        rewards = {"robot": float(result.reward[0])}
+        for name, i in self._human_index.items():
+            rewards[name] = float(result.human_reward[0, i])
+        terminated = bool(result.terminated[0])
+        truncated = bool(result.truncated[0])
+        terminations = dict.fromkeys(self.agents, terminated)
+        truncations = dict.fromkeys(self.agents, truncated)
+        robot_info = {
+            "outcome": OUTCOME_NAMES[int(result.outcome[0])],
+            "time": float(self.core.time[0]),
+            "min_distance": float(result.min_distance[0]),
+            "discounted_return": float(self.core.discounted_return[0]),
+        }
+        if done and self.core.finished_records[0] is not None:
+            robot_info["episode"] = episode_metrics(self.core.finished_records[0],
+                                                    gamma=self.config.gamma,
+                                                    v_max=self.config.robot_v_max)
+        infos = {agent: {} for agent in self.agents}
+        infos["robot"] = robot_info
+        observations = self._observations()
+        if done:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    @property
+    def episode_record(self):
+        """The :class:`~socialzoo.metrics.EpisodeRecord` of the last finished episode."""
+        return self.core.finished_records[0]
+
+    def _observations(self) -> dict[str, Any]:
+        robot, humans = self.core.robot_observation()
+        dtype = self._dtype
+        obs: dict[str, Any] = {"robot": {"robot": robot[0].astype(dtype),
+                                         "humans": humans[0].astype(dtype)}}
+        if self.config.n_humans:
+            own, seen_robot, others = self.core.human_observation()
+            own = own[0].astype(dtype)
+            seen_robot = seen_robot[0].astype(dtype)
+            others = others[0].astype(dtype)
+            for name, i in self._human_index.items():
+                obs[name] = {"self": own[i], "robot": seen_robot[i], "others": others[i]}
+        return obs
+
+    def state(self) -> np.ndarray:
+        """Global state: the robot's features, then every human's (noise-free, float64)."""
+        s = self.core.state
+        robot, _ = self.core.robot_observation(noisy=False)
+        own = np.concatenate([s.position[0], s.velocity[0], s.goal[0], s.radius[0][:, None],
+                              s.v_max[0][:, None], s.heading[0][:, None],
+                              s.angular_velocity[0][:, None]], axis=1)
+        return np.concatenate([robot[0], own.ravel()])
+
+    # -- rendering --------------------------------------------------------------------------
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from socialzoo.render import render_frame
+
+        core = self.core
+        layout = core.layouts[0]
+        frame = render_frame(core.robot.position[0], float(core.robot.radius[0]),
+                             core.state.position[0], core.state.radius[0], core.robot_goal[0],
+                             obstacles=layout.obstacles if layout is not None else None,
+                             time=float(core.time[0]))
+        if self.render_mode == "rgb_array":
+            return frame
+        self._show(frame)
+        return None
+
+    def _show(self, frame: np.ndarray) -> None:
+        try:
+            import pygame
+        except ImportError:
+            raise ImportError("render_mode='human' needs pygame: pip install 'socialzoo[render]'"
+                              ) from None
+        if self._window is None:
+            pygame.init()
+            self._window = pygame.display.set_mode(frame.shape[1::-1])
+            pygame.display.set_caption("socialzoo")
+        surface = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
+        self._window.blit(surface, (0, 0))
+        pygame.event.pump()
+        pygame.display.flip()
+
+    def close(self) -> None:
+        if self._window is not None:
+            import pygame
+
+            pygame.display.quit()
+            self._window = None

@@ -1,0 +1,94 @@
+"""Observation and action spaces, and the checks that turn bad actions into clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.core import (
+    AGENT_FEATURES,
+    HUMAN_ROBOT_FEATURES,
+    HUMAN_SELF_FEATURES,
+    ROBOT_FEATURES,
+)
+from socialzoo.envs.robot import N_HEADINGS, N_SPEEDS
+from socialzoo.scenarios.base import RANDOM_V_MAX_RANGE
+
+N_DISCRETE_ACTIONS = 1 + N_HEADINGS * N_SPEEDS
+
+
+def _box(shape: tuple[int, ...], dtype: np.dtype) -> spaces.Box:
+    return spaces.Box(-np.inf, np.inf, shape=shape, dtype=dtype)
+
+
+def robot_observation_space(cfg: EnvConfig) -> spaces.Dict:
+    """``{"robot": [9] (ROBOT_FEATURES), "humans": [N, 7] (AGENT_FEATURES)}``."""
+    dtype = np.dtype(cfg.obs_dtype)
+    return spaces.Dict({"robot": _box((len(ROBOT_FEATURES),), dtype),
+                        "humans": _box((cfg.n_humans, len(AGENT_FEATURES)), dtype)})
+
+
+def robot_flat_observation_space(cfg: EnvConfig) -> spaces.Box:
+    """The robot observation as one vector: robot features, then each human's."""
+    dtype = np.dtype(cfg.obs_dtype)
+    return _box((len(ROBOT_FEATURES) + cfg.n_humans * len(AGENT_FEATURES),), dtype)
+
+
+def human_observation_space(cfg: EnvConfig) -> spaces.Dict:
+    """``{"self": [10], "robot": [6], "others": [N-1, 7]}`` (see the feature tuples)."""
+    dtype = np.dtype(cfg.obs_dtype)
+    return spaces.Dict({
+        "self": _box((len(HUMAN_SELF_FEATURES),), dtype),
+        "robot": _box((len(HUMAN_ROBOT_FEATURES),), dtype),
+        "others": _box((max(cfg.n_humans - 1, 0), len(AGENT_FEATURES)), dtype),
+    })
+
+
+def robot_action_space(cfg: EnvConfig) -> spaces.Space:
+    """Velocity box (holonomic), (v, omega) box (unicycle) or Discrete(81)."""
+    if cfg.action_type == "discrete":
+        return spaces.Discrete(N_DISCRETE_ACTIONS)
+    v = cfg.robot_v_max
+    if cfg.robot_kinematics == "unicycle":
+        return spaces.Box(np.array([-v, -cfg.robot_omega_max], np.float32),
+                          np.array([v, cfg.robot_omega_max], np.float32), dtype=np.float32)
+    return spaces.Box(-v, v, shape=(2,), dtype=np.float32)
+
+
+def human_action_space(cfg: EnvConfig) -> spaces.Box:
+    """A human's intent: its preferred velocity (m/s), norm clipped to its v0 when applied."""
+    limit = RANDOM_V_MAX_RANGE[1] if cfg.randomize_attributes else _human_v_max(cfg)
+    return spaces.Box(-limit, limit, shape=(2,), dtype=np.float32)
+
+
+def _human_v_max(cfg: EnvConfig) -> float:
+    return float(cfg.scenario_params.get("human_v_max", 1.0))
+
+
+def check_robot_action(cfg: EnvConfig, action: object) -> np.ndarray:
+    """Validate one robot action; returns float64 [2] or an int64 scalar array."""
+    if cfg.action_type == "discrete":
+        value = np.asarray(action)
+        if value.shape not in ((), (1,)) or not np.issubdtype(value.dtype, np.integer):
+            raise ValueError(f"robot action must be an integer in [0, {N_DISCRETE_ACTIONS}), "
+                             f"got {action!r}")
+        index = int(value.reshape(()))
+        if not 0 <= index < N_DISCRETE_ACTIONS:
+            raise ValueError(f"robot action {index} is out of range [0, {N_DISCRETE_ACTIONS})")
+        return np.asarray(index, dtype=np.int64)
+    return check_vector_action("robot", action)
+
+
+def check_vector_action(agent: str, action: object) -> np.ndarray:
+    """Validate a 2-vector action: shape (2,), finite. Returns float64 [2]."""
+    try:
+        value = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action of {agent!r} must be a numeric array of shape (2,), "
+                         f"got {action!r}") from None
+    if value.shape != (2,):
+        raise ValueError(f"action of {agent!r} must have shape (2,), got shape {value.shape}")
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"action of {agent!r} contains NaN or inf: {value.tolist()}")
+    return value

@@ -1,0 +1,102 @@
+"""Batched torchrl environment: B robot episodes with scripted crowds in one call.
+
+``SocialNavBatchEnv(EnvConfig(...), batch_size=64)`` is a torchrl ``EnvBase`` with
+``batch_size=[B]`` over one :class:`~socialzoo.envs.core.SocialNavCore`: every step
+advances all B crowds together on the batched simulator. Slot ``b`` is exactly the
+ParallelEnv reset with ``seed + b`` (its first episode) and then auto-reset from its own
+random stream, so the transitions equal those of B separate envs.
+
+Keys (float32 observations, as laid out in :mod:`socialzoo.envs.core`):
+``"robot"`` [B, 9], ``"humans"`` [B, N, 7], ``"action"`` [B, 2] (or [B] int64 for the
+discrete action set), ``"reward"`` [B, 1], ``"done"``/``"terminated"``/``"truncated"``
+[B, 1], plus ``"min_distance"`` [B, 1] (closest surface distance over the step's substeps,
+m) and ``"outcome"`` [B, 1] (0 running, 1 success, 2 collision, 3 timeout).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES, SocialNavCore
+from socialzoo.envs.spaces import N_DISCRETE_ACTIONS
+
+
+class SocialNavBatchEnv(EnvBase):
+    """B independent social-navigation episodes for the robot, crowd scripted."""
+
+    def __init__(self, config: EnvConfig | None = None, batch_size: int = 8, seed: int = 0,
+                 **options) -> None:
+        if config is not None and options:
+            raise ValueError("pass either an EnvConfig or keyword options, not both")
+        config = config if config is not None else EnvConfig.from_kwargs(**options)
+        super().__init__(batch_size=torch.Size([batch_size]))
+        self.config = config
+        self.core = SocialNavCore(config, batch_size=batch_size)
+        b, n = batch_size, config.n_humans
+        self.observation_spec = Composite(
+            robot=Unbounded(shape=(b, len(ROBOT_FEATURES)), dtype=torch.float32),
+            humans=Unbounded(shape=(b, n, len(AGENT_FEATURES)), dtype=torch.float32),
+            min_distance=Unbounded(shape=(b, 1), dtype=torch.float32),
+            outcome=Unbounded(shape=(b, 1), dtype=torch.int64),
+            shape=(b,),
+        )
+        if config.action_type == "discrete":
+            self.action_spec = Categorical(N_DISCRETE_ACTIONS, shape=(b,), dtype=torch.int64)
+        else:
+            v = config.robot_v_max
+            high = [v, config.robot_omega_max] if config.robot_kinematics == "unicycle" else [v, v]
+            high_t = torch.tensor(high, dtype=torch.float32).expand(b, 2)
+            self.action_spec = Bounded(low=-high_t, high=high_t, shape=(b, 2),
+                                       dtype=torch.float32)
+        self.reward_spec = Unbounded(shape=(b, 1), dtype=torch.float32)
+        self.done_spec = Composite(
+            **{key: Categorical(2, shape=(b, 1), dtype=torch.bool)
+               for key in ("done", "terminated", "truncated")},
+            shape=(b,),
+        )
+        self._pending_seeds: list[int | None] = [None] * b
+        self._set_seed(seed)
+
+    def _set_seed(self, seed: int | None) -> None:
+        base = 0 if seed is None else int(seed)
+        self._pending_seeds = [base + b for b in range(self.batch_size[0])]
+
+    def _observation(self, outcome: np.ndarray, min_distance: np.ndarray) -> dict:
+        robot, humans = self.core.robot_observation()
+        return {
+            "robot": torch.as_tensor(robot, dtype=torch.float32),
+            "humans": torch.as_tensor(humans, dtype=torch.float32),
+            "min_distance": torch.as_tensor(min_distance, dtype=torch.float32).unsqueeze(-1),
+            "outcome": torch.as_tensor(outcome, dtype=torch.int64).unsqueeze(-1),
+        }
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        b = self.batch_size[0]
+        mask = np.ones(b, dtype=bool)
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(b).cpu().numpy().astype(bool)
+        for index in np.flatnonzero(mask):
+            self.core.reset(int(index), seed=self._pending_seeds[index])
+            self._pending_seeds[index] = None
+        done = torch.zeros(b, 1, dtype=torch.bool)
+        obs = self._observation(np.zeros(b, np.int64), np.full(b, np.inf))
+        return TensorDict({**obs, "done": done, "terminated": done.clone(),
+                           "truncated": done.clone()}, batch_size=self.batch_size)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action").detach().cpu().numpy()
+        if self.config.action_type != "discrete" and not np.all(np.isfinite(action)):
+            raise ValueError("robot actions contain NaN or inf")
+        result = self.core.step(action)
+        terminated = torch.as_tensor(result.terminated).unsqueeze(-1)
+        truncated = torch.as_tensor(result.truncated).unsqueeze(-1)
+        return TensorDict({
+            **self._observation(result.outcome, result.min_distance),
+            "reward": torch.as_tensor(result.reward, dtype=torch.float32).unsqueeze(-1),
+            "done": terminated | truncated, "terminated": terminated, "truncated": truncated,
+        }, batch_size=self.batch_size)
