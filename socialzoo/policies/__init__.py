@@ -1,5 +1,8 @@
 """Policies: robot policies behind one interface, and the scripted human policy."""
 
+from socialzoo.policies import baselines as _baselines  # noqa: F401  (registers bp, ssp)
+from socialzoo.policies.base import POLICIES, RobotPolicy, make_policy, register_policy
 from socialzoo.policies.scripted import ScriptedHuman, ScriptedHumanModule
 
-__all__ = ["ScriptedHuman", "ScriptedHumanModule"]
+__all__ = ["POLICIES", "RobotPolicy", "ScriptedHuman", "ScriptedHumanModule", "make_policy",
+           "register_policy"]

@@ -240,7 +240,7 @@ class Scenario(ABC):
         rng = _check_rng(rng)
         n = layout.n_humans
         if (not isinstance(position, np.ndarray) or position.shape != (n, 2)
-                or not np.issubdtype(position.dtype, np.floating)):
+                or position.dtype.kind != "f"):
             raise ValueError(f"position must be a float ndarray of shape ({n}, 2), got "
                              f"{getattr(position, 'shape', type(position).__name__)}")
         if velocity is not None and (not isinstance(velocity, np.ndarray)
@@ -296,7 +296,8 @@ def advance_goal_lists(layout: Layout, position: np.ndarray) -> np.ndarray:
     of its goal list (spec "Goals"); return the bool mask [N] of humans that arrived."""
     if layout.n_humans == 0:
         return np.zeros(0, dtype=bool)
-    arrived = np.linalg.norm(position - layout.goal, axis=1) <= layout.radius
+    offset = position - layout.goal
+    arrived = np.hypot(offset[:, 0], offset[:, 1]) <= layout.radius
     arrived &= ~layout.static
     if arrived.any() and layout.goals.shape[1] > 1:
         layout.goals[arrived] = np.roll(layout.goals[arrived], -1, axis=1)

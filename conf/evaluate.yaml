@@ -1,0 +1,29 @@
+# Evaluate a robot policy on one test setting (the study's protocol: trial k seeded 1000 + k).
+#   python evaluate.py policy=ssp scenario=pt human_model=sfm n_humans=15
+#   python evaluate.py --multirun policy=bp,ssp,orca scenario=cc,pt \
+#       human_model=orca,sfm,hsfm n_humans=5,10,15,20,25
+defaults:
+  - scenario: cc
+  - human_model: hsfm
+  - policy: bp
+  - _self_
+
+checkpoint: null       # trained policy file (learned policies only)
+n_humans: 5
+trials: 100
+seed_offset: 1000
+noise: 0.0             # Gaussian sigma as a fraction of relative position/velocity
+robot_visible: true    # the study's tests: humans see the robot
+env: {}                # any other socialzoo.envs.EnvConfig option
+workers: 2             # worker processes
+save_episodes: 0       # save the first N trials as GIF + trajectory figure
+progress: true
+
+hydra:
+  run:
+    dir: results/evaluate/${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}
+  sweep:
+    dir: results/evaluate
+    subdir: ${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}
+  job:
+    chdir: false

@@ -1,0 +1,3 @@
+# BP (blind policy): straight to the goal at v_max, ignoring humans.
+name: bp
+params: {}

@@ -1,0 +1,3 @@
+# ORCA robot: our ORCA solver toward the goal, with the humans as neighbours.
+name: orca
+params: {}

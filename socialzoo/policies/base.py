@@ -1,0 +1,91 @@
+"""The one interface every robot policy implements, and the registry ``evaluate.py`` uses.
+
+A robot policy maps the robot's observation (the ``"robot"`` entry of the ParallelEnv's
+observations: ``{"robot": [9], "humans": [N, 7]}``, see :mod:`socialzoo.envs.core`) to an
+action, and is told when a new episode starts::
+
+    policy = make_policy("ssp")
+    policy.reset(env.config)
+    action = policy.act(obs["robot"])
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES
+
+ROBOT_POSITION = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
+ROBOT_VELOCITY = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
+ROBOT_GOAL = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
+ROBOT_RADIUS = ROBOT_FEATURES.index("radius")
+ROBOT_V_MAX = ROBOT_FEATURES.index("v_max")
+HUMAN_POSITION = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
+HUMAN_VELOCITY = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
+HUMAN_RADIUS = AGENT_FEATURES.index("radius")
+
+POLICIES: dict[str, type[RobotPolicy]] = {}
+
+
+def register_policy(name: str) -> Callable[[type[RobotPolicy]], type[RobotPolicy]]:
+    """Class decorator registering a robot policy under ``name``."""
+
+    def decorate(cls: type[RobotPolicy]) -> type[RobotPolicy]:
+        if name in POLICIES and POLICIES[name] is not cls:
+            raise ValueError(f"robot policy {name!r} is already registered")
+        cls.name = name
+        POLICIES[name] = cls
+        return cls
+
+    return decorate
+
+
+def make_policy(name: str, **options: Any) -> RobotPolicy:
+    """Build a registered robot policy; unknown names list the known ones."""
+    if name not in POLICIES:
+        raise ValueError(f"unknown robot policy {name!r}; known policies: {sorted(POLICIES)}")
+    return POLICIES[name](**options)
+
+
+class RobotPolicy(ABC):
+    """Observation -> action, plus :meth:`reset` at the start of every episode."""
+
+    name: str = ""
+    #: action types of the env this policy can drive ("continuous", "discrete")
+    action_types: tuple[str, ...] = ("continuous",)
+
+    def reset(self, config: EnvConfig, seed: int | None = None) -> None:
+        """Prepare for a new episode in an env built from ``config``."""
+        if config.action_type not in self.action_types:
+            raise ValueError(f"policy {self.name!r} drives action_type in {self.action_types}, "
+                             f"the env has {config.action_type!r}")
+        if config.robot_kinematics != "holonomic":
+            raise ValueError(f"policy {self.name!r} drives a holonomic robot, the env has "
+                             f"robot_kinematics={config.robot_kinematics!r}")
+        self.config = config
+
+    @abstractmethod
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The robot's action for its observation ``{"robot": [9], "humans": [N, 7]}``."""
+
+
+def goal_velocity(robot: np.ndarray) -> np.ndarray:
+    """Velocity [2] (m/s) straight to the goal at v_max, from the robot's own features."""
+    offset = robot[ROBOT_GOAL].astype(np.float64) - robot[ROBOT_POSITION]
+    distance = float(np.hypot(offset[0], offset[1]))
+    if distance < 1e-12:
+        return np.zeros(2)
+    return float(robot[ROBOT_V_MAX]) * offset / distance
+
+
+def surface_distances(observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    """[N] surface distances (m) from the robot to each observed human."""
+    robot = observation["robot"].astype(np.float64)
+    humans = observation["humans"].astype(np.float64)
+    offset = humans[:, HUMAN_POSITION] - robot[ROBOT_POSITION]
+    return np.hypot(offset[:, 0], offset[:, 1]) - humans[:, HUMAN_RADIUS] - robot[ROBOT_RADIUS]
