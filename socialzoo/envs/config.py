@@ -83,7 +83,10 @@ class EnvConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "scenario_params", dict(self.scenario_params or {}))
         object.__setattr__(self, "human_model_params", dict(self.human_model_params or {}))
-        object.__setattr__(self, "external_humans", tuple(self.external_humans or ()))
+        external = self.external_humans or ()
+        if isinstance(external, str):  # one name, e.g. a Hydra override env.external_humans=human_1
+            external = (external,)
+        object.__setattr__(self, "external_humans", tuple(external))
         n = self.n_humans
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 0:
             raise ValueError(f"n_humans must be an integer >= 0, got {n!r}")

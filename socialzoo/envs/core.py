@@ -155,14 +155,15 @@ class SocialNavCore:
     def robot_velocity(self, action: np.ndarray) -> np.ndarray:
         """Velocities [B, 2] (m/s) held over the step for robot actions ([B, 2] or [B])."""
         cfg = self.config
-        if cfg.action_type == "discrete":
-            return self.action_set[action.astype(np.int64)]
         if cfg.robot_kinematics == "unicycle":
             velocity, self.robot_heading = unicycle_velocity(
                 self.robot_heading, action, cfg.robot_v_max, cfg.robot_omega_max,
                 cfg.robot_step)
             return velocity
-        velocity = clip_norm(action.astype(np.float64), cfg.robot_v_max)
+        if cfg.action_type == "discrete":
+            velocity = self.action_set[action.astype(np.int64)]
+        else:
+            velocity = clip_norm(action.astype(np.float64), cfg.robot_v_max)
         speed = np.linalg.norm(velocity, axis=1)
         moving = speed > 1e-12
         self.robot_heading = np.where(moving, np.arctan2(velocity[:, 1], velocity[:, 0]),
@@ -222,7 +223,7 @@ class SocialNavCore:
         if lookahead:
             end = start_robot + u * cfg.robot_step
             reached = np.linalg.norm(end - self.robot_goal, axis=1) < self.robot.radius
-            timed_out = time_before >= cfg.time_limit - 1.0
+            timed_out = time_before >= cfg.time_limit - 1.0 - 1e-9
             distance = ahead
         else:
             reached = np.linalg.norm(self.robot.position - self.robot_goal, axis=1) \
