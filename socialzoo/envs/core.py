@@ -24,15 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.noise import noisy_relative
-from socialzoo.envs.reward import (
-    COLLISION,
-    NONE,
-    OUTCOME_NAMES,
-    TIMEOUT,
-    lookahead_min_distance,
-    step_reward,
+from socialzoo.envs.kernels import (
+    agent_features,
+    finish_step,
+    holonomic_velocity,
+    human_features,
+    robot_features,
 )
+from socialzoo.envs.noise import noisy_relative
+from socialzoo.envs.reward import NONE, OUTCOME_NAMES, lookahead_min_distance
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
@@ -106,6 +106,10 @@ class SocialNavCore:
         for name in config.external_humans:
             self.external[int(name.split("_")[1])] = True
         self._drive = Drive.scripted(b, n)
+        self._any_external = bool(self.external.any())
+        self._no_human_reward = np.zeros((b, n))
+        self._no_human_reward.setflags(write=False)
+        self._no_obstacle_hit = np.zeros(b, dtype=bool)
         self._records: list[dict[str, list] | None] = [None] * b
         self.finished_records: list[EpisodeRecord | None] = [None] * b
 
@@ -143,11 +147,14 @@ class SocialNavCore:
         self.needs_reset[index] = False
         self.finished_records[index] = None
         if self.record:
-            self._records[index] = {"robot_position": [layout.robot_start.copy()],
-                                    "robot_velocity": [np.zeros(2)],
-                                    "human_position": [layout.position.copy()],
-                                    "human_velocity": [np.zeros_like(layout.position)],
-                                    "rewards": [], "min_step_distance": []}
+            t = self.config.max_steps + 1
+            rec = {"robot_position": np.empty((t, 2)), "robot_velocity": np.empty((t, 2)),
+                   "human_position": np.empty((t, self.n_humans, 2)),
+                   "rewards": np.empty(t - 1), "min_step_distance": np.empty(t - 1)}
+            rec["robot_position"][0] = layout.robot_start
+            rec["robot_velocity"][0] = 0.0
+            rec["human_position"][0] = layout.position
+            self._records[index] = rec
         return layout
 
     # -- actions ----------------------------------------------------------------------------
@@ -163,12 +170,8 @@ class SocialNavCore:
         if cfg.action_type == "discrete":
             velocity = self.action_set[action.astype(np.int64)]
         else:
-            velocity = clip_norm(action.astype(np.float64), cfg.robot_v_max)
-        speed = np.linalg.norm(velocity, axis=1)
-        moving = speed > 1e-12
-        self.robot_heading = np.where(moving, np.arctan2(velocity[:, 1], velocity[:, 0]),
-                                      self.robot_heading)
-        return velocity
+            velocity = action
+        return holonomic_velocity(velocity, cfg.robot_v_max, self.robot_heading)
 
     def scripted_intent(self) -> np.ndarray:
         """[B, N, 2] the preferred velocity each human's scripted policy would choose now."""
@@ -200,8 +203,10 @@ class SocialNavCore:
             ahead = lookahead_min_distance(start_robot, u, s.position, s.velocity, s.radius,
                                            self.robot.radius, cfg.robot_step)
         drive = self._drive_for(human_action, human_given)
-        goal_distance = np.linalg.norm(s.goal - s.position, axis=-1)
-        if all(o is self.obstacles[0] for o in self.obstacles) or self.batch_size == 1:
+        rewarded = self._externally_driven(human_given)
+        if rewarded is not None:
+            goal_distance = np.linalg.norm(s.goal - s.position, axis=-1)
+        if self._shared_obstacles():
             min_dist = self.model.advance(s, cfg.substeps, cfg.human_dt, self.obstacles[0],
                                           drive=drive, robot=self.robot)
         else:  # per-episode obstacles (CCSO): step the episodes one by one
@@ -210,43 +215,32 @@ class SocialNavCore:
                                    drive=_slot_drive(drive, b), robot=_slot_robot(self.robot, b))
                 for b in range(self.batch_size)])
         hit_obstacle = self._robot_obstacle_collision(start_robot, self.robot.position)
-        human_reward = self._human_rewards(human_given, goal_distance)
+        if rewarded is None:
+            human_reward = self._no_human_reward
+        else:
+            human_reward = self._human_rewards(rewarded, goal_distance)
         for b in range(self.batch_size):
             layout = self.layouts[b]
             moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
             s.goal[b] = layout.goal
             if moved.any():
                 _reset_agents(s, b, moved)
-        time_before = self.time.copy()
-        self.time += cfg.robot_step
-        self.steps += 1
-        if lookahead:
-            end = start_robot + u * cfg.robot_step
-            reached = np.linalg.norm(end - self.robot_goal, axis=1) < self.robot.radius
-            timed_out = time_before >= cfg.time_limit - 1.0 - 1e-9
-            distance = ahead
-        else:
-            reached = np.linalg.norm(self.robot.position - self.robot_goal, axis=1) \
-                < self.robot.radius
-            timed_out = self.time >= cfg.time_limit - 1e-9
-            distance = min_dist
-        collided = (distance < 0) | hit_obstacle
-        reward, outcome = step_reward(
-            distance, reached, timed_out, collided, success_reward=cfg.success_reward,
-            collision_penalty=cfg.collision_penalty, discomfort_dist=cfg.discomfort_dist,
-            discomfort_factor=cfg.discomfort_factor, robot_step=cfg.robot_step,
-            timeout_overrides=lookahead)
-        if not lookahead:
-            # a collision ends the episode even when it is also the last step
-            outcome = np.where((outcome == NONE) & collided, COLLISION, outcome)
-        self.discounted_return += cfg.discount ** (self.steps - 1) * reward
-        terminated = (outcome != NONE) & (outcome != TIMEOUT)
-        truncated = outcome == TIMEOUT
-        self.needs_reset |= terminated | truncated
+        end = start_robot + u * cfg.robot_step if lookahead else self.robot.position
+        reward, outcome, terminated, truncated = finish_step(
+            end, self.robot_goal, self.robot.radius, ahead if lookahead else min_dist,
+            self._no_obstacle_hit if hit_obstacle is None else hit_obstacle, self.time,
+            self.steps, self.discounted_return, self.needs_reset, lookahead, cfg.robot_step,
+            cfg.time_limit, cfg.success_reward, cfg.collision_penalty, cfg.discomfort_dist,
+            cfg.discomfort_factor, cfg.discount)
         if self.record:
             self._record_step(reward, min_dist, outcome)
         return StepResult(reward=reward, terminated=terminated, truncated=truncated,
                           outcome=outcome, min_distance=min_dist, human_reward=human_reward)
+
+    def _shared_obstacles(self) -> bool:
+        """Whether one obstacle set serves every episode (one batched kernel call)."""
+        first = self.obstacles[0]
+        return self.batch_size == 1 or all(o is first for o in self.obstacles)
 
     def _drive_for(self, human_action: np.ndarray | None,
                    human_given: np.ndarray | None) -> Drive | None:
@@ -262,18 +256,21 @@ class SocialNavCore:
         self._drive.given[:] = given
         return self._drive
 
-    def _human_rewards(self, given: np.ndarray | None, goal_distance: np.ndarray) -> np.ndarray:
-        """[B, N] rewards of externally driven humans (0 for scripted ones).
+    def _externally_driven(self, given: np.ndarray | None) -> np.ndarray | None:
+        """[B, N] mask of humans driven from outside this step, or None if there are none."""
+        if given is None or not given.any():
+            if not self._any_external:
+                return None
+            return np.broadcast_to(self.external, (self.batch_size, self.n_humans))
+        return given | self.external
+
+    def _human_rewards(self, mask: np.ndarray, goal_distance: np.ndarray) -> np.ndarray:
+        """[B, N] rewards of externally driven humans (``mask``; 0 for scripted ones).
 
         An externally driven human (an action was passed for it, or it is listed in
         ``external_humans``) gets its progress toward its goal this step (m), minus 0.25
         when it overlaps another human or the visible robot at the end of the step.
         """
-        mask = np.broadcast_to(self.external, (self.batch_size, self.n_humans)).copy()
-        if given is not None:
-            mask |= given
-        if not mask.any():
-            return np.zeros((self.batch_size, self.n_humans))
         s = self.state
         progress = goal_distance - np.linalg.norm(s.goal - s.position, axis=-1)
         gap = np.linalg.norm(s.position[:, :, None] - s.position[:, None], axis=-1)
@@ -285,8 +282,11 @@ class SocialNavCore:
         overlap |= (robot_gap < 0) & self.robot.visible[:, None]
         return np.where(mask, progress - 0.25 * overlap, 0.0)
 
-    def _robot_obstacle_collision(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        """[B] whether the robot's straight path this step touched a static obstacle."""
+    def _robot_obstacle_collision(self, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
+        """[B] whether the robot's straight path this step touched a static obstacle
+        (None when no episode has obstacles)."""
+        if all(len(packed) == 0 for packed in self.obstacles):
+            return None
         hit = np.zeros(self.batch_size, dtype=bool)
         for b, packed in enumerate(self.obstacles):
             if len(packed) == 0:
@@ -307,75 +307,65 @@ class SocialNavCore:
             rec = self._records[b]
             if rec is None:
                 continue
-            rec["robot_position"].append(self.robot.position[b].copy())
-            rec["robot_velocity"].append(self.robot.velocity[b].copy())
-            rec["human_position"].append(self.state.position[b].copy())
-            rec["human_velocity"].append(self.state.velocity[b].copy())
-            rec["rewards"].append(float(reward[b]))
-            rec["min_step_distance"].append(float(min_dist[b]))
+            k = int(self.steps[b])
+            rec["robot_position"][k] = self.robot.position[b]
+            rec["robot_velocity"][k] = self.robot.velocity[b]
+            rec["human_position"][k] = self.state.position[b]
+            rec["rewards"][k - 1] = reward[b]
+            rec["min_step_distance"][k - 1] = min_dist[b]
             if outcome[b] != NONE:
                 layout = self.layouts[b]
                 self.finished_records[b] = EpisodeRecord(
                     dt=self.config.robot_step,
-                    robot_position=np.stack(rec["robot_position"]),
-                    robot_velocity=np.stack(rec["robot_velocity"]),
-                    human_position=np.stack(rec["human_position"]),
+                    robot_position=rec["robot_position"][:k + 1],
+                    robot_velocity=rec["robot_velocity"][:k + 1],
+                    human_position=rec["human_position"][:k + 1],
                     human_radius=layout.radius.copy(),
                     robot_radius=float(self.robot.radius[b]),
                     robot_start=self.robot_start[b].copy(),
                     robot_goal=self.robot_goal[b].copy(),
-                    rewards=np.asarray(rec["rewards"]),
-                    min_step_distance=np.asarray(rec["min_step_distance"]),
+                    rewards=rec["rewards"][:k],
+                    min_step_distance=rec["min_step_distance"][:k],
                     outcome=OUTCOME_NAMES[int(outcome[b])],
                 )
                 self._records[b] = None
 
     # -- observations -----------------------------------------------------------------------
 
-    def robot_observation(self, noisy: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """(robot [B, 9] per ROBOT_FEATURES, humans [B, N, 7] per AGENT_FEATURES).
+    def robot_observation(self, noisy: bool = True, dtype=np.float64
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """(robot [B, 9] per ROBOT_FEATURES, humans [B, N, 7] per AGENT_FEATURES), new arrays.
 
         With ``noisy`` the humans' positions and velocities relative to the robot carry the
         configured Gaussian noise (see :mod:`socialzoo.envs.noise`).
         """
         cfg = self.config
         s = self.state
-        robot = np.concatenate([
-            self.robot.position, self.robot.velocity, self.robot_goal,
-            self.robot.radius[:, None], np.full((self.batch_size, 1), cfg.robot_v_max),
-            self.robot_heading[:, None]], axis=1)
+        b, n = self.batch_size, self.n_humans
+        robot = np.empty((b, len(ROBOT_FEATURES)), dtype=dtype)
+        robot_features(self.robot.position, self.robot.velocity, self.robot_goal,
+                       self.robot.radius, float(cfg.robot_v_max), self.robot_heading, robot)
         position, velocity = s.position, s.velocity
-        if noisy and cfg.noise > 0 and self.n_humans:
+        if noisy and cfg.noise > 0 and n:
             position, velocity = noisy_relative(self.noise_rngs, self.robot.position,
                                                 self.robot.velocity, position, velocity,
                                                 cfg.noise)
-        humans = np.concatenate([position, velocity, s.radius[..., None], s.heading[..., None],
-                                 s.angular_velocity[..., None]], axis=2)
+        humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
+        agent_features(position, velocity, s.radius, s.heading, s.angular_velocity, humans)
         return robot, humans
 
-    def human_observation(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def human_observation(self, dtype=np.float64
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(self [B, N, 10], robot [B, N, 6], others [B, N, N-1, 7]) for every human."""
         s = self.state
         b, n = self.batch_size, self.n_humans
-        own = np.concatenate([s.position, s.velocity, s.goal, s.radius[..., None],
-                              s.v_max[..., None], s.heading[..., None],
-                              s.angular_velocity[..., None]], axis=2)
-        visible = self.robot.visible.astype(np.float64)[:, None]
-        robot = np.concatenate([self.robot.position, self.robot.velocity,
-                                self.robot.radius[:, None], np.ones((b, 1))], axis=1) * visible
-        robot = np.broadcast_to(robot[:, None], (b, n, 6))
-        agents = np.concatenate([s.position, s.velocity, s.radius[..., None],
-                                 s.heading[..., None], s.angular_velocity[..., None]], axis=2)
-        others = agents[:, _others_index(n)]
-        return own, robot, others
-
-
-def _others_index(n: int) -> np.ndarray:
-    """[N, N-1] indices of every agent but i, in increasing order."""
-    if n <= 1:
-        return np.zeros((n, 0), dtype=np.int64)
-    grid = np.broadcast_to(np.arange(n - 1), (n, n - 1))
-    return grid + (grid >= np.arange(n)[:, None])
+        own = np.empty((b, n, len(HUMAN_SELF_FEATURES)), dtype=dtype)
+        seen_robot = np.empty((b, n, len(HUMAN_ROBOT_FEATURES)), dtype=dtype)
+        others = np.empty((b, n, max(n - 1, 0), len(AGENT_FEATURES)), dtype=dtype)
+        human_features(s.position, s.velocity, s.goal, s.radius, s.v_max, s.heading,
+                       s.angular_velocity, self.robot.position, self.robot.velocity,
+                       self.robot.radius, self.robot.visible, own, seen_robot, others)
+        return own, seen_robot, others
 
 
 def _slot(state: CrowdState, b: int) -> CrowdState:

@@ -37,8 +37,8 @@ class SocialNavGymEnv(gymnasium.Env):
         self._dtype = np.dtype(self.config.obs_dtype)
 
     def _observation(self) -> np.ndarray:
-        robot, humans = self.core.robot_observation()
-        return np.concatenate([robot[0], humans[0].ravel()]).astype(self._dtype)
+        robot, humans = self.core.robot_observation(dtype=self._dtype)
+        return np.concatenate([robot[0], humans[0].ravel()])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -143,15 +143,12 @@ class SocialNavParallelEnv(ParallelEnv):
         return self.core.finished_records[0]
 
     def _observations(self) -> dict[str, Any]:
-        robot, humans = self.core.robot_observation()
         dtype = self._dtype
-        obs: dict[str, Any] = {"robot": {"robot": robot[0].astype(dtype),
-                                         "humans": humans[0].astype(dtype)}}
+        robot, humans = self.core.robot_observation(dtype=dtype)
+        obs: dict[str, Any] = {"robot": {"robot": robot[0], "humans": humans[0]}}
         if self.config.n_humans:
-            own, seen_robot, others = self.core.human_observation()
-            own = own[0].astype(dtype)
-            seen_robot = seen_robot[0].astype(dtype)
-            others = others[0].astype(dtype)
+            own, seen_robot, others = self.core.human_observation(dtype=dtype)
+            own, seen_robot, others = own[0], seen_robot[0], others[0]
             for name, i in self._human_index.items():
                 obs[name] = {"self": own[i], "robot": seen_robot[i], "others": others[i]}
         return obs

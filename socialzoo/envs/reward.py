@@ -20,7 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-NONE, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
+from socialzoo.envs.kernels import COLLISION, NONE, SUCCESS, TIMEOUT, step_outcome
+
+__all__ = ["COLLISION", "NONE", "OUTCOME_NAMES", "SUCCESS", "TIMEOUT", "closest_approach",
+           "lookahead_min_distance", "step_reward"]
+
 OUTCOME_NAMES = {NONE: "running", SUCCESS: "success", COLLISION: "collision", TIMEOUT: "timeout"}
 
 
@@ -59,19 +63,8 @@ def step_reward(min_distance: np.ndarray, reached_goal: np.ndarray, timed_out: n
     ends before collision or success are looked at); in the substeps mode a timeout only
     truncates and collision/success/discomfort still apply.
     """
-    reward = np.where((min_distance >= 0) & (min_distance < discomfort_dist),
-                      (min_distance - discomfort_dist) * discomfort_factor * robot_step, 0.0)
-    outcome = np.full(min_distance.shape, NONE, dtype=np.int64)
-    outcome = np.where(timed_out, TIMEOUT, outcome)
-    if timeout_overrides:
-        active = ~timed_out
-        reward = np.where(timed_out, 0.0, reward)
-    else:
-        active = np.ones_like(timed_out)
-    success = active & reached_goal & ~collided
-    outcome = np.where(success, SUCCESS, outcome)
-    reward = np.where(success, success_reward, reward)
-    collision = active & collided
-    outcome = np.where(collision, COLLISION, outcome)
-    reward = np.where(collision, collision_penalty, reward)
-    return reward, outcome
+    return step_outcome(np.asarray(min_distance, dtype=np.float64),
+                        np.asarray(reached_goal, dtype=np.bool_),
+                        np.asarray(timed_out, dtype=np.bool_), np.asarray(collided, dtype=np.bool_),
+                        float(success_reward), float(collision_penalty), float(discomfort_dist),
+                        float(discomfort_factor), float(robot_step), bool(timeout_overrides))

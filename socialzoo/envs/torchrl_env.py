@@ -67,7 +67,7 @@ class SocialNavBatchEnv(EnvBase):
         self._pending_seeds = [base + b for b in range(self.batch_size[0])]
 
     def _observation(self, outcome: np.ndarray, min_distance: np.ndarray) -> dict:
-        robot, humans = self.core.robot_observation()
+        robot, humans = self.core.robot_observation(dtype=np.float32)
         return {
             "robot": torch.as_tensor(robot, dtype=torch.float32),
             "humans": torch.as_tensor(humans, dtype=torch.float32),

@@ -1,0 +1,185 @@
+"""Per-step bookkeeping of the episode engine as numba kernels (vectorised over B).
+
+A robot step at n = 5 humans costs ~20 µs of simulation; done with small numpy calls,
+the reward, termination and observation bookkeeping around it cost ten times that.
+These kernels do it in a few compiled calls. :mod:`socialzoo.envs.reward` documents the
+reward rules; :func:`step_outcome` is their one implementation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+NONE, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
+
+
+@nb.njit(cache=True, error_model="numpy")
+def holonomic_velocity(action, v_max, heading):
+    """Velocities [B, 2] (m/s): ``action`` [B, 2] with its norm clipped to ``v_max``;
+    ``heading`` [B] becomes the velocity angle wherever the robot moves (in place)."""
+    n = action.shape[0]
+    out = np.empty((n, 2))
+    for b in range(n):
+        vx = float(action[b, 0])
+        vy = float(action[b, 1])
+        speed = math.sqrt(vx * vx + vy * vy)
+        if speed > v_max:
+            vx *= v_max / speed
+            vy *= v_max / speed
+        if speed > 1e-12:
+            heading[b] = math.atan2(vy, vx)
+        out[b, 0] = vx
+        out[b, 1] = vy
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def step_outcome(distance, reached, timed_out, collided, success_reward, collision_penalty,
+                 discomfort_dist, discomfort_factor, robot_step, timeout_overrides):
+    """Reward [B] and outcome code [B] of one step (rules in :mod:`socialzoo.envs.reward`).
+
+    ``timeout_overrides`` is the lookahead mode (a timeout step gets reward 0 and ends
+    before collision or success are looked at); otherwise a timeout only truncates, and a
+    collision on the last step still counts as a collision.
+    """
+    n = distance.shape[0]
+    reward = np.zeros(n)
+    outcome = np.zeros(n, dtype=np.int64)
+    for b in range(n):
+        d = distance[b]
+        r = 0.0
+        if 0.0 <= d < discomfort_dist:
+            r = (d - discomfort_dist) * discomfort_factor * robot_step
+        code = TIMEOUT if timed_out[b] else NONE
+        if timeout_overrides and timed_out[b]:
+            r = 0.0
+        elif collided[b]:
+            code = COLLISION
+            r = collision_penalty
+        elif reached[b]:
+            code = SUCCESS
+            r = success_reward
+        reward[b] = r
+        outcome[b] = code
+    return reward, outcome
+
+
+@nb.njit(cache=True, error_model="numpy")
+def goal_reached(position, goal, radius):
+    """[B] whether each robot centre is closer than its radius to its goal."""
+    n = position.shape[0]
+    out = np.empty(n, dtype=np.bool_)
+    for b in range(n):
+        dx = position[b, 0] - goal[b, 0]
+        dy = position[b, 1] - goal[b, 1]
+        out[b] = math.sqrt(dx * dx + dy * dy) < radius[b]
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, heading, out):
+    """Fill ``out`` [B, 9] with ROBOT_FEATURES."""
+    for b in range(robot_pos.shape[0]):
+        out[b, 0] = robot_pos[b, 0]
+        out[b, 1] = robot_pos[b, 1]
+        out[b, 2] = robot_vel[b, 0]
+        out[b, 3] = robot_vel[b, 1]
+        out[b, 4] = robot_goal[b, 0]
+        out[b, 5] = robot_goal[b, 1]
+        out[b, 6] = robot_radius[b]
+        out[b, 7] = v_max
+        out[b, 8] = heading[b]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def agent_features(position, velocity, radius, heading, omega, out):
+    """Fill ``out`` [B, N, 7] with AGENT_FEATURES."""
+    for b in range(position.shape[0]):
+        for i in range(position.shape[1]):
+            out[b, i, 0] = position[b, i, 0]
+            out[b, i, 1] = position[b, i, 1]
+            out[b, i, 2] = velocity[b, i, 0]
+            out[b, i, 3] = velocity[b, i, 1]
+            out[b, i, 4] = radius[b, i]
+            out[b, i, 5] = heading[b, i]
+            out[b, i, 6] = omega[b, i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def human_features(position, velocity, goal, radius, v_max, heading, omega, robot_pos,
+                   robot_vel, robot_radius, robot_visible, own, seen_robot, others):
+    """Fill every human's observation: ``own`` [B, N, 10] (HUMAN_SELF_FEATURES),
+    ``seen_robot`` [B, N, 6] (HUMAN_ROBOT_FEATURES, zeros when the robot is invisible) and
+    ``others`` [B, N, N-1, 7] (AGENT_FEATURES of every other human, in index order)."""
+    n = position.shape[1]
+    for b in range(position.shape[0]):
+        visible = robot_visible[b]
+        for i in range(n):
+            own[b, i, 0] = position[b, i, 0]
+            own[b, i, 1] = position[b, i, 1]
+            own[b, i, 2] = velocity[b, i, 0]
+            own[b, i, 3] = velocity[b, i, 1]
+            own[b, i, 4] = goal[b, i, 0]
+            own[b, i, 5] = goal[b, i, 1]
+            own[b, i, 6] = radius[b, i]
+            own[b, i, 7] = v_max[b, i]
+            own[b, i, 8] = heading[b, i]
+            own[b, i, 9] = omega[b, i]
+            seen_robot[b, i, 0] = robot_pos[b, 0] if visible else 0.0
+            seen_robot[b, i, 1] = robot_pos[b, 1] if visible else 0.0
+            seen_robot[b, i, 2] = robot_vel[b, 0] if visible else 0.0
+            seen_robot[b, i, 3] = robot_vel[b, 1] if visible else 0.0
+            seen_robot[b, i, 4] = robot_radius[b] if visible else 0.0
+            seen_robot[b, i, 5] = 1.0 if visible else 0.0
+            k = 0
+            for j in range(n):
+                if j == i:
+                    continue
+                others[b, i, k, 0] = position[b, j, 0]
+                others[b, i, k, 1] = position[b, j, 1]
+                others[b, i, k, 2] = velocity[b, j, 0]
+                others[b, i, k, 3] = velocity[b, j, 1]
+                others[b, i, k, 4] = radius[b, j]
+                others[b, i, k, 5] = heading[b, j]
+                others[b, i, k, 6] = omega[b, j]
+                k += 1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time, steps,
+                discounted_return, needs_reset, lookahead, robot_step, time_limit,
+                success_reward, collision_penalty, discomfort_dist, discomfort_factor,
+                discount):
+    """Close one robot step for B episodes, in place: advance ``time``/``steps``, decide
+    success (``robot_end`` within the robot radius of its goal), timeout and collision
+    (``distance`` < 0 or ``hit_obstacle``), and add the discounted reward.
+
+    ``robot_end`` is the robot's position after the step, or in the lookahead mode its
+    planned end position; there the timeout fires at t >= time_limit - 1 s *before* the
+    step. Returns (reward [B], outcome [B], terminated [B], truncated [B]).
+    """
+    n = distance.shape[0]
+    reached = goal_reached(robot_end, robot_goal, robot_radius)
+    timed_out = np.empty(n, dtype=np.bool_)
+    collided = np.empty(n, dtype=np.bool_)
+    for b in range(n):
+        limit = time_limit - 1.0 if lookahead else time_limit
+        before = time[b]
+        time[b] = before + robot_step
+        steps[b] += 1
+        timed_out[b] = (before if lookahead else time[b]) >= limit - 1e-9
+        collided[b] = distance[b] < 0.0 or hit_obstacle[b]
+    reward, outcome = step_outcome(distance, reached, timed_out, collided, success_reward,
+                                   collision_penalty, discomfort_dist, discomfort_factor,
+                                   robot_step, lookahead)
+    terminated = np.empty(n, dtype=np.bool_)
+    truncated = np.empty(n, dtype=np.bool_)
+    for b in range(n):
+        discounted_return[b] += discount ** (steps[b] - 1) * reward[b]
+        truncated[b] = outcome[b] == TIMEOUT
+        terminated[b] = outcome[b] != NONE and not truncated[b]
+        needs_reset[b] = needs_reset[b] or terminated[b] or truncated[b]
+    return reward, outcome, terminated, truncated
