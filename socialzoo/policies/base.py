@@ -11,6 +11,7 @@ action, and is told when a new episode starts::
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -49,7 +50,14 @@ def make_policy(name: str, **options: Any) -> RobotPolicy:
     """Build a registered robot policy; unknown names list the known ones."""
     if name not in POLICIES:
         raise ValueError(f"unknown robot policy {name!r}; known policies: {sorted(POLICIES)}")
-    return POLICIES[name](**options)
+    cls = POLICIES[name]
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self"}
+    unknown = sorted(set(options) - accepted)
+    if unknown:
+        raise ValueError(f"robot policy {name!r} takes no option(s) {unknown}"
+                         + (" (it needs no checkpoint)" if "checkpoint" in unknown else "")
+                         + f"; its options: {sorted(accepted) or 'none'}")
+    return cls(**options)
 
 
 class RobotPolicy(ABC):

@@ -1,0 +1,63 @@
+"""The training-free robot policies (BP, SSP) and the shared policy interface."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import socialzoo
+from socialzoo.policies import POLICIES, make_policy
+
+
+def observation(robot_xy=(0.0, -7.0), goal=(0.0, 7.0), humans=()):
+    robot = np.array([*robot_xy, 0.0, 0.0, *goal, 0.3, 1.0, np.pi / 2], np.float32)
+    rows = [[x, y, 0.0, 0.0, 0.3, 0.0, 0.0] for x, y in humans]
+    return {"robot": robot, "humans": np.array(rows, np.float32).reshape(-1, 7)}
+
+
+def test_registry_lists_baselines_and_rejects_unknown_names_and_options():
+    assert {"bp", "ssp"} <= set(POLICIES)
+    with pytest.raises(ValueError, match="unknown robot policy 'dwa'"):
+        make_policy("dwa")
+    with pytest.raises(ValueError, match="needs no checkpoint"):
+        make_policy("bp", checkpoint="model.pt")
+    with pytest.raises(ValueError, match="safety_distance"):
+        make_policy("ssp", safety_distance=-1.0)
+
+
+def test_bp_heads_straight_to_the_goal_at_v_max():
+    action = make_policy("bp").act(observation(robot_xy=(1.0, 1.0), goal=(4.0, 5.0)))
+    np.testing.assert_allclose(action, [0.6, 0.8], rtol=1e-6)
+    humans_in_the_way = observation(humans=[(0.0, -6.0)])
+    np.testing.assert_allclose(make_policy("bp").act(humans_in_the_way), [0.0, 1.0], atol=1e-7)
+
+
+def test_bp_episode_is_a_straight_line():
+    env = socialzoo.parallel_env(n_humans=0)
+    policy = make_policy("bp")
+    obs, _ = env.reset(seed=3)
+    policy.reset(env.config)
+    while env.agents:
+        obs, _, _, _, infos = env.step({"robot": policy.act(obs["robot"])})
+    record = env.episode_record
+    assert infos["robot"]["outcome"] == "success"
+    np.testing.assert_allclose(record.robot_position[:, 0], 0.0, atol=1e-9)
+    assert infos["robot"]["episode"]["path_length"] == pytest.approx(14.0 - 0.25, abs=1e-9)
+
+
+def test_ssp_stops_next_to_a_human_and_goes_otherwise():
+    ssp = make_policy("ssp")
+    # surface distance 0.45 - 0.6 < 0.2 -> stop
+    np.testing.assert_array_equal(ssp.act(observation(humans=[(0.45, -7.0)])), [0.0, 0.0])
+    # surface distance 0.9 - 0.6 = 0.3 > 0.2 -> BP
+    np.testing.assert_allclose(ssp.act(observation(humans=[(0.9, -7.0)])), [0.0, 1.0], atol=1e-7)
+    np.testing.assert_allclose(ssp.act(observation()), [0.0, 1.0], atol=1e-7)
+
+
+def test_policies_refuse_envs_they_cannot_drive():
+    env = socialzoo.parallel_env(n_humans=1, action_type="discrete")
+    with pytest.raises(ValueError, match="action_type"):
+        make_policy("bp").reset(env.config)
+    env = socialzoo.parallel_env(n_humans=1, robot_kinematics="unicycle")
+    with pytest.raises(ValueError, match="holonomic"):
+        make_policy("ssp").reset(env.config)

@@ -1,0 +1,74 @@
+"""evaluate.py and socialzoo.evaluation: protocol, resume, errors; plots from results."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from socialzoo.evaluation import EvalSetting, build, evaluate, read_episodes
+from socialzoo.plots import plot_results
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {"scenario": "cc", "human_model": "sfm", "n_humans": 4}
+
+
+def test_every_policy_faces_the_identical_episodes():
+    first, _ = build(EvalSetting("bp", ENV))
+    second, _ = build(EvalSetting("ssp", ENV))
+    a, _ = first.reset(seed=1003)
+    b, _ = second.reset(seed=1003)
+    for agent in a:
+        for key in a[agent]:
+            np.testing.assert_array_equal(a[agent][key], b[agent][key])
+
+
+def test_rows_carry_setting_seed_and_metrics(tmp_path):
+    summary = evaluate(EvalSetting("ssp", ENV, trials=3), tmp_path, progress=False)
+    rows = read_episodes(tmp_path / "episodes.csv")
+    assert [r["seed"] for r in rows] == [1000, 1001, 1002]
+    assert all(r["policy"] == "ssp" and r["human_model"] == "sfm" for r in rows)
+    assert summary["episodes"] == 3
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["metrics"]["success"]["count"] == 3
+    assert 0.0 <= saved["metrics"]["success"]["mean"] <= 1.0
+
+
+def test_resume_after_interruption_gives_identical_aggregates(tmp_path):
+    full = evaluate(EvalSetting("bp", ENV, trials=6), tmp_path / "full", progress=False)
+    evaluate(EvalSetting("bp", ENV, trials=2), tmp_path / "resumed", progress=False)
+    # an interrupted run leaves a partial CSV; a rerun finishes only the missing trials
+    resumed = evaluate(EvalSetting("bp", ENV, trials=6), tmp_path / "resumed", progress=False)
+    assert resumed == full
+    rows = read_episodes(tmp_path / "resumed" / "episodes.csv")
+    assert sorted(r["trial"] for r in rows) == list(range(6))
+
+
+def test_bad_config_fails_before_any_episode(tmp_path):
+    with pytest.raises(ValueError, match="unknown robot policy"):
+        evaluate(EvalSetting("nope", ENV, trials=1), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="unknown scenario"):
+        evaluate(EvalSetting("bp", {**ENV, "scenario": "mall"}, trials=1), tmp_path,
+                 progress=False)
+    with pytest.raises(ValueError, match="trials"):
+        EvalSetting("bp", ENV, trials=-1)
+    assert not (tmp_path / "episodes.csv").exists()
+
+
+def test_evaluate_cli_multirun_then_plots(tmp_path):
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, str(ROOT / "evaluate.py"), "--multirun", "policy=bp,ssp",
+           "n_humans=2,4", "human_model=sfm", "trials=2", "workers=1", "progress=false",
+           f"hydra.sweep.dir={sweep}"]
+    subprocess.run(cmd, check=True, cwd=tmp_path, capture_output=True, timeout=600)
+    csvs = sorted(sweep.rglob("episodes.csv"))
+    assert len(csvs) == 4
+    assert (csvs[0].parent / "config.yaml").exists()
+    figures = plot_results(sweep, tmp_path / "figures")
+    names = {p.name for p in figures}
+    assert "density_cc_sfm.png" in names and "density_cc_sfm.pdf" in names
+    assert all(p.stat().st_size > 1000 for p in figures)
