@@ -183,24 +183,6 @@ def desired_velocity(px, py, gx, gy, v0, radius):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def desired_force(pos, vel, goal, radius, v_max, pref_vel, pref_given, bi, i, mass, tau):
-    """Desired force m (v_d - v) / tau (N) on agent i of crowd bi.
-
-    v_d is the given preferred velocity where ``pref_given``, else the scripted
-    v0 * e_goal; the scripted force is zero within the agent's radius of its goal.
-    """
-    if pref_given[bi, i]:
-        vdx = pref_vel[bi, i, 0]
-        vdy = pref_vel[bi, i, 1]
-    else:
-        vdx, vdy, active = desired_velocity(pos[bi, i, 0], pos[bi, i, 1], goal[bi, i, 0],
-                                            goal[bi, i, 1], v_max[bi, i], radius[bi, i])
-        if not active:
-            return 0.0, 0.0
-    return mass * (vdx - vel[bi, i, 0]) / tau, mass * (vdy - vel[bi, i, 1]) / tau
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
 def wrap(angle):
     """Wrap an angle (rad) into [-pi, pi) (floor form: much cheaper than fmod)."""
     return angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)

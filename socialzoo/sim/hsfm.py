@@ -28,7 +28,7 @@ import numpy as np
 from socialzoo.sim.forces import (
     add_obstacle_forces,
     chunk_bounds,
-    desired_force,
+    desired_velocity,
     interaction_forces,
     pair_buffers,
     wrap,
@@ -68,10 +68,23 @@ def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max,
                             a, b, c, d, k1, k2, obstacle_mean, f_int, b0, b1)
         for bi in range(b0, b1):
             for i in range(n):
-                fdx, fdy = desired_force(pos, vel, goal, radius, v_max, pref_vel, pref_given,
-                                         bi, i, mass, tau)
+                # written out, not a helper taking the arrays: passing arrays to an inlined
+                # function costs reference counting per call and halves the kernel's speed
+                if pref_given[bi, i]:
+                    vdx = pref_vel[bi, i, 0]
+                    vdy = pref_vel[bi, i, 1]
+                    active = True
+                else:
+                    vdx, vdy, active = desired_velocity(pos[bi, i, 0], pos[bi, i, 1],
+                                                        goal[bi, i, 0], goal[bi, i, 1],
+                                                        v_max[bi, i], radius[bi, i])
                 vx = vel[bi, i, 0]
                 vy = vel[bi, i, 1]
+                fdx = 0.0
+                fdy = 0.0
+                if active:
+                    fdx = mass * (vdx - vx) / tau
+                    fdy = mass * (vdy - vy) / tau
                 fix = f_int[bi, i, 0]
                 fiy = f_int[bi, i, 1]
                 cth = cos_th[bi, i]

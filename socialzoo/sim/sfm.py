@@ -25,7 +25,7 @@ import numpy as np
 from socialzoo.sim.forces import (
     add_obstacle_forces,
     chunk_bounds,
-    desired_force,
+    desired_velocity,
     interaction_forces,
     pair_buffers,
     wrap,
@@ -84,12 +84,23 @@ def _sfm_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, 
                             a, b, c, d, k1, k2, obstacle_mean, force, b0, b1)
         for bi in range(b0, b1):
             for i in range(n):
-                fdx, fdy = desired_force(pos, vel, goal, radius, v_max, pref_vel, pref_given,
-                                         bi, i, mass, tau)
+                # written out, not a helper taking the arrays: passing arrays to an inlined
+                # function costs reference counting per call and halves the kernel's speed
+                if pref_given[bi, i]:
+                    vdx = pref_vel[bi, i, 0]
+                    vdy = pref_vel[bi, i, 1]
+                    active = True
+                else:
+                    vdx, vdy, active = desired_velocity(pos[bi, i, 0], pos[bi, i, 1],
+                                                        goal[bi, i, 0], goal[bi, i, 1],
+                                                        v_max[bi, i], radius[bi, i])
                 vx = vel[bi, i, 0]
                 vy = vel[bi, i, 1]
-                fx = force[bi, i, 0] + fdx
-                fy = force[bi, i, 1] + fdy
+                fx = force[bi, i, 0]
+                fy = force[bi, i, 1]
+                if active:
+                    fx += mass * (vdx - vx) / tau
+                    fy += mass * (vdy - vy) / tau
                 pos[bi, i, 0] += vx * dt
                 pos[bi, i, 1] += vy * dt
                 nvx = vx + fx / mass * dt
