@@ -61,3 +61,29 @@ def test_policies_refuse_envs_they_cannot_drive():
     env = socialzoo.parallel_env(n_humans=1, robot_kinematics="unicycle")
     with pytest.raises(ValueError, match="holonomic"):
         make_policy("ssp").reset(env.config)
+
+
+def test_orca_robot_sidesteps_a_head_on_human():
+    env = socialzoo.parallel_env(n_humans=1)
+    orca = make_policy("orca")
+    orca.reset(env.config)
+    obs = observation(robot_xy=(0.0, -7.0), goal=(0.0, 7.0), humans=[(0.0, -5.5)])
+    obs["humans"][0, 3] = -1.0  # walking straight at the robot
+    action = orca.act(obs)
+    assert np.linalg.norm(action) <= 1.0 + 1e-9
+    assert abs(action[0]) > 0.05  # leaves the collision course sideways
+    free = orca.act(observation(robot_xy=(0.0, -7.0), goal=(0.0, 7.0)))
+    np.testing.assert_allclose(free, [0.0, 1.0], atol=1e-9)  # alone: BP
+
+
+def test_orca_robot_completes_episodes_without_collisions():
+    env = socialzoo.parallel_env(n_humans=5, human_model="sfm")
+    orca = make_policy("orca")
+    outcomes = []
+    for seed in (1000, 1001, 1002):
+        obs, _ = env.reset(seed=seed)
+        orca.reset(env.config)
+        while env.agents:
+            obs, _, _, _, infos = env.step({"robot": orca.act(obs["robot"])})
+        outcomes.append(infos["robot"]["outcome"])
+    assert "collision" not in outcomes

@@ -6,6 +6,7 @@ are float64 and batched over B independent crowds.
 """
 
 from socialzoo.sim import force_models as _force_models  # noqa: F401  (registers models)
+from socialzoo.sim import orca as _orca  # noqa: F401  (registers "orca")
 from socialzoo.sim.models import MODELS, MotionModel, make_model, register_model
 from socialzoo.sim.obstacles import PackedObstacles, circle_to_polygon, pack_obstacles
 from socialzoo.sim.rollout import rollout
