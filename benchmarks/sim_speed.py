@@ -2,7 +2,9 @@
 
 For each model and N in {5, 15, 25, 50, 100} humans on a circle-crossing init, one
 crowd is advanced in chunks of 25 substeps (one 0.25 s robot step at dt = 0.01 s), after
-a JIT warm-up; then B = 64 independent crowds of N = 5 are advanced together.
+a JIT warm-up; then B = 64 independent crowds of N = 5 are advanced together, on one
+thread and on two (``socialzoo.sim.set_sim_threads``). Each cell reports the best of
+``--repeats`` runs, since other work on the machine only ever slows a run down.
 Prints a table and writes ``benchmarks/results/sim_speed.json``.
 
     python benchmarks/sim_speed.py [--seconds 1.0] [--models sfm hsfm] [--out PATH]
@@ -19,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from socialzoo.sim import MODELS, CrowdState, make_model, pack_obstacles
+from socialzoo.sim import MODELS, CrowdState, make_model, pack_obstacles, set_sim_threads
 
 SIZES = (5, 15, 25, 50, 100)
 DT = 0.01
@@ -72,29 +74,35 @@ def substeps_per_second(model_name: str, n: int, batch: int, seconds: float,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0, help="timing per cell (s)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="split each cell's time into this many runs, report the best")
     parser.add_argument("--models", nargs="*", default=sorted(MODELS))
     parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "sim_speed.json"))
     args = parser.parse_args()
 
     rows = []
-    print(f"{'model':<15}{'N':>5}{'B':>5}{'substeps/s':>14}{'us/substep':>12}"
+    print(f"{'model':<15}{'N':>5}{'B':>5}{'thr':>4}{'substeps/s':>14}{'us/substep':>12}"
           f"{'sim s/wall s':>14}{'agent-substeps/s':>18}")
     for name in args.models:
-        cells = [(n, 1) for n in SIZES] + [(5, 64)]
-        for n, batch in cells:
-            rate = substeps_per_second(name, n, batch, args.seconds)
+        cells = [(n, 1, 1) for n in SIZES] + [(5, 64, 1), (5, 64, 2)]
+        for n, batch, threads in cells:
+            set_sim_threads(threads)
+            rate = max(substeps_per_second(name, n, batch, args.seconds / args.repeats)
+                       for _ in range(args.repeats))
             row = {
-                "model": name, "n_agents": n, "batch": batch, "substeps_per_s": rate,
+                "model": name, "n_agents": n, "batch": batch, "threads": threads,
+                "substeps_per_s": rate,
                 "us_per_substep": 1e6 / rate, "sim_seconds_per_wall_second": rate * DT,
                 "agent_substeps_per_s": rate * n * batch,
             }
             rows.append(row)
-            print(f"{name:<15}{n:>5}{batch:>5}{rate:>14,.0f}{1e6 / rate:>12.2f}"
+            print(f"{name:<15}{n:>5}{batch:>5}{threads:>4}{rate:>14,.0f}{1e6 / rate:>12.2f}"
                   f"{rate * DT:>14,.1f}{rate * n * batch:>18,.0f}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     meta = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
-            "dt": DT, "chunk_substeps": CHUNK}
+            "dt": DT, "chunk_substeps": CHUNK, "load_average": os.getloadavg(),
+            "statistic": f"best of {args.repeats} runs"}
     tmp = out.with_suffix(".tmp")
     tmp.write_text(json.dumps({"meta": meta, "results": rows}, indent=2))
     tmp.replace(out)

@@ -11,6 +11,7 @@ from socialzoo.sim.models import MODELS, MotionModel, make_model, register_model
 from socialzoo.sim.obstacles import PackedObstacles, circle_to_polygon, pack_obstacles
 from socialzoo.sim.rollout import rollout
 from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState, wrap_angle
+from socialzoo.sim.substep import set_sim_threads
 
 __all__ = [
     "MODELS",
@@ -25,5 +26,6 @@ __all__ = [
     "pack_obstacles",
     "register_model",
     "rollout",
+    "set_sim_threads",
     "wrap_angle",
 ]

@@ -3,11 +3,40 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numba as nb
 
-#: Batches with at least this many crowds are split across numba's threads.
+#: Batches with at least this many crowds may be split across numba's threads.
 PARALLEL_MIN_CROWDS = 8
+
+
+def _threads_from_env() -> int:
+    value = os.environ.get("SOCIALZOO_SIM_THREADS", "1")
+    try:
+        threads = int(value)
+    except ValueError:
+        raise ValueError(f"SOCIALZOO_SIM_THREADS must be an integer, got {value!r}") from None
+    if threads < 1:
+        raise ValueError(f"SOCIALZOO_SIM_THREADS must be >= 1, got {threads}")
+    return threads
+
+
+_SIM_THREADS = _threads_from_env()
+
+
+def set_sim_threads(threads: int) -> None:
+    """How many threads batched crowds (B >= 8) may be stepped on (default 1).
+
+    Serial is the default because it is the fast choice whenever the cores are also busy
+    with something else (an optimizer, evaluation workers): a parallel step waits for its
+    slowest thread. On an otherwise idle machine 2 threads nearly double the batched
+    throughput. Also settable by the environment variable ``SOCIALZOO_SIM_THREADS``.
+    """
+    global _SIM_THREADS
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    _SIM_THREADS = threads
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -68,6 +97,6 @@ def finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, r
 
 def thread_chunks(n_batch: int) -> int:
     """How many chunks to split B crowds into (1: run serially)."""
-    if n_batch < PARALLEL_MIN_CROWDS:
+    if _SIM_THREADS <= 1 or n_batch < PARALLEL_MIN_CROWDS:
         return 1
-    return max(1, min(nb.get_num_threads(), n_batch))
+    return max(1, min(_SIM_THREADS, nb.config.NUMBA_NUM_THREADS, n_batch))
