@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -68,3 +69,28 @@ def test_batched_crowds_equal_separate_rollouts(seed, model):
         alone = rollout(model, {k: v[b] for k, v in init.items()}, 40)
         for key in alone:
             np.testing.assert_array_equal(together[key][:, b], alone[key])
+
+
+def test_threaded_batches_equal_serial_batches():
+    from socialzoo.sim import set_sim_threads
+
+    rng = np.random.default_rng(7)
+    batch, n = 9, 4  # >= PARALLEL_MIN_CROWDS, not a multiple of the thread count
+    init = {
+        "position": rng.uniform(-3, 3, (batch, n, 2)),
+        "velocity": rng.uniform(-0.5, 0.5, (batch, n, 2)),
+        "goal": rng.uniform(-6, 6, (batch, n, 2)),
+        "radius": np.full((batch, n), 0.3),
+        "v_max": np.ones((batch, n)),
+    }
+    for model in sorted(MODELS):
+        serial = rollout(model, init, 30)
+        set_sim_threads(2)
+        try:
+            threaded = rollout(model, init, 30)
+        finally:
+            set_sim_threads(1)
+        for key in serial:
+            np.testing.assert_array_equal(threaded[key], serial[key])
+    with pytest.raises(ValueError, match="threads"):
+        set_sim_threads(0)
