@@ -507,3 +507,24 @@ def test_bad_rng_and_update_shapes() -> None:
     with pytest.raises(ValueError, match="'cc' or 'pt'"):
         make_scenario("hs").update(make_scenario("rc").sample(3, rng()), np.zeros((3, 2)),
                                    None, rng())
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_update_is_a_no_op_beyond_the_trigger_distance(name):
+    """The batched env skips update() for episodes where no human is within its trigger."""
+    sc = make_scenario(name)
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        layout = sc.sample(6, rng)
+        trigger = sc.trigger_distance(layout)
+        assert trigger.shape == (6,)
+        # every human exactly 0.5 m beyond its trigger distance (or anywhere if -inf)
+        direction = rng.normal(size=(6, 2))
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        reach = np.where(np.isfinite(trigger), trigger + 0.5, 5.0)
+        position = layout.goal + reach[:, None] * direction
+        before = layout.copy()
+        moved = sc.update(layout, position.copy(), np.zeros((6, 2)), rng)
+        assert not moved.any()
+        np.testing.assert_array_equal(layout.goal, before.goal)
+        np.testing.assert_array_equal(layout.goals, before.goals)

@@ -110,6 +110,7 @@ class SocialNavCore:
         self._no_human_reward = np.zeros((b, n))
         self._no_human_reward.setflags(write=False)
         self._no_obstacle_hit = np.zeros(b, dtype=bool)
+        self._trigger = np.full((b, n), -np.inf)  # see Scenario.trigger_distance
         self._records: list[dict[str, list] | None] = [None] * b
         self.finished_records: list[EpisodeRecord | None] = [None] * b
 
@@ -122,6 +123,7 @@ class SocialNavCore:
         layout = self.scenario.sample(self.n_humans, self.rngs[index],
                                       randomize_attributes=self.config.randomize_attributes)
         self.layouts[index] = layout
+        self._trigger[index] = self.scenario.trigger_distance(layout)
         self.noise_rngs[index] = np.random.default_rng(self.rngs[index].integers(2**63))
         self.obstacles[index] = pack_obstacles(layout.obstacles)
         s = self.state
@@ -219,7 +221,9 @@ class SocialNavCore:
             human_reward = self._no_human_reward
         else:
             human_reward = self._human_rewards(rewarded, goal_distance)
-        for b in range(self.batch_size):
+        to_goal = s.goal - s.position
+        may_change = np.hypot(to_goal[..., 0], to_goal[..., 1]) <= self._trigger + 1e-9
+        for b in np.flatnonzero(may_change.any(axis=1)):
             layout = self.layouts[b]
             moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
             s.goal[b] = layout.goal

@@ -249,6 +249,12 @@ class Scenario(ABC):
                              f"{getattr(velocity, 'shape', type(velocity).__name__)}")
         return self._update(layout, position, velocity, rng)
 
+    def trigger_distance(self, layout: Layout) -> np.ndarray:
+        """[N] distance (m) to its current goal within which a human may be changed by
+        :meth:`update` (goal switch, respawn); farther from its goal, ``update`` leaves it
+        alone. Lets a batched caller skip episodes where nothing can happen (-inf: never)."""
+        return np.where(layout.static, -np.inf, layout.radius)
+
     def check_capacity(self, n_humans: int, radius: np.ndarray) -> None:
         """Raise ValueError early when ``n_humans`` humans of ``radius`` [N] (m) cannot fit.
 

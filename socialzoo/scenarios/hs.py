@@ -66,6 +66,9 @@ class HybridScenario(Scenario):
         name = "cc" if rng.random() < self.p_cc else "pt"
         return self._sub(name)._sample(n, rng, radius, v_max)
 
+    def trigger_distance(self, layout: Layout) -> np.ndarray:
+        return self._sub(layout.scenario).trigger_distance(layout)
+
     def _update(self, layout: Layout, position: np.ndarray, velocity: np.ndarray | None,
                 rng: np.random.Generator) -> np.ndarray:
         return self._sub(layout.scenario)._update(layout, position, velocity, rng)

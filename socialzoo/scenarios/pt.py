@@ -98,6 +98,10 @@ class ParallelTraffic(Scenario):
         goals = np.stack([np.full(n, float(self.goal_x)), position[:, 1]], axis=1)[:, None, :]
         return self._layout(self.robot_start, self.robot_goal, position, goals, radius, v_max)
 
+    def trigger_distance(self, layout: Layout) -> np.ndarray:
+        """Humans respawn within ``respawn_radius`` (m) of their goal."""
+        return np.full(layout.n_humans, float(self.respawn_radius))
+
     def _update(self, layout: Layout, position: np.ndarray, velocity: np.ndarray | None,
                 rng: np.random.Generator) -> np.ndarray:
         n = layout.n_humans
