@@ -1,0 +1,234 @@
+"""Training speed of the value-based learners at the reference settings.
+
+For each policy (CADRL with 1 human, SARL with 5; HS scenario, HSFM humans, the training
+substep 0.0125 s, the robot invisible), after a warm-up:
+
+* **updates**: optimizer batches per second of the learner's hot loop (batch 100 drawn
+  from a memory of real demonstration states, value loss, backward, momentum SGD), and
+  for comparison a textbook PyTorch loop (the literal SARL forward, ``torch.optim.SGD``,
+  one memory sample per batch: column "plain");
+* **collection**: training episodes per second of the look-ahead collector at ε = 0.1 (the
+  greedy-heavy end of the schedule, the costliest), split into simulation (env steps and
+  the model's one-step human prediction), action selection (rewards, joint states, the
+  value-network forward) and the rest;
+* **demonstrations**: imitation episodes per second (32 stepped together).
+
+From these it extrapolates the full reference schedule (3,000 IL episodes, 50 IL epochs
+over a full memory of 100,000, 10,000 RL episodes of 100 batches, with the collector
+process overlapping collection and updates, ``policy_lag=1``): the RL part takes
+max(updates, collection) per episode; it also reports the inline (no overlap) figure.
+``--slice N`` additionally runs N real RL episodes of ``Trainer`` (process collector) and
+reports their measured wall time per episode.
+
+Prints a table and writes ``benchmarks/results/train_speed.json`` (atomically).
+
+    python benchmarks/train_speed.py [--updates 300] [--episodes 6] [--slice 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+
+from socialzoo.envs import EnvConfig
+from socialzoo.io import atomic_write_text
+from socialzoo.rl.checkpoint import build_network
+from socialzoo.rl.episodes import discounted_returns, exploration_rng, run_demonstrations
+from socialzoo.rl.lookahead import HumanPredictor, LookaheadActor, LookaheadPlanner
+from socialzoo.rl.loss import ValueLoss
+from socialzoo.rl.memory import ValueMemory
+from socialzoo.rl.optim import FlatSGD
+
+POLICIES = {"cadrl": 1, "sarl": 5}
+BATCH, BATCHES, RL_EPISODES, IL_EPISODES, IL_EPOCHS, CAPACITY = 100, 100, 10_000, 3000, 50, 100_000
+
+
+def train_env(n_humans: int) -> EnvConfig:
+    return EnvConfig(scenario="hs", human_model="hsfm", n_humans=n_humans, robot_visible=False,
+                     reward_mode="lookahead", action_type="discrete", human_dt=0.0125)
+
+
+def bench_updates(policy: str, demos, n_updates: int, plain: bool = False) -> float:
+    """Seconds per optimizer batch of the learner's loop (``plain``: a textbook loop)."""
+    cfg = train_env(POLICIES[policy])
+    torch.manual_seed(0)
+    net = build_network({"kind": policy, "dims": {}})
+    loss = ValueLoss(net, cfg.discount)
+    memory = ValueMemory(CAPACITY, generator=torch.Generator().manual_seed(0))
+    for ep in demos:
+        values = torch.as_tensor(discounted_returns(ep.rewards, cfg.discount),
+                                 dtype=torch.float32)[:, None]
+        memory.extend(TensorDict({"state": ep.states, "value": values}, [ep.steps]))
+    if plain:  # the textbook loop: literal forward, torch.optim.SGD, a fresh batch each time
+        forward = getattr(net, "forward_reference", net.forward)
+        sgd = torch.optim.SGD(net.parameters(), lr=0.001, momentum=0.9)
+
+        def run(n):
+            for _ in range(n):
+                data = memory.sample(1, BATCH)
+                sgd.zero_grad()
+                torch.nn.functional.mse_loss(forward(data["state"][0]),
+                                             data["value"][0]).backward()
+                sgd.step()
+    else:
+        opt = FlatSGD(net, 0.001, 0.9)
+
+        def run(n):
+            data = memory.sample(n, BATCH)
+            states, values = data["state"], data["value"]
+            for i in range(n):
+                opt.zero_grad()
+                loss.value_loss(states[i], values[i]).backward()
+                opt.step()
+
+    run(30)
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        run(n_updates)
+        best = min(best, (time.perf_counter() - start) / n_updates)
+    return best
+
+
+class _Timed:
+    """Wraps a callable, accumulating its wall time."""
+
+    def __init__(self, fn):
+        self.fn, self.seconds = fn, 0.0
+
+    def __call__(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - start
+
+
+def bench_collection(policy: str, n_episodes: int, epsilon: float = 0.1) -> dict:
+    from socialzoo.envs import SocialNavCore
+    from socialzoo.rl.episodes import episode_seed, run_episode
+
+    cfg = train_env(POLICIES[policy])
+    torch.manual_seed(0)
+    net = build_network({"kind": policy, "dims": {}})
+    core = SocialNavCore(cfg, batch_size=1)
+    predictor = HumanPredictor(cfg, "model")
+    planner = LookaheadPlanner(net, cfg)
+    actor = LookaheadActor(planner, predictor, core=core)
+    run_episode(core, actor, 0, episode_seed(0, "train", 0), epsilon, exploration_rng(0, 0))
+    step = core.step = _Timed(core.step)
+    predict = predictor.from_core = _Timed(predictor.from_core)
+    evaluate = planner.evaluate = _Timed(planner.evaluate)
+    steps = 0
+    start = time.perf_counter()
+    for k in range(1, n_episodes + 1):
+        steps += run_episode(core, actor, k, episode_seed(0, "train", k), epsilon,
+                             exploration_rng(0, k)).steps
+    total = time.perf_counter() - start
+    simulation = step.seconds + predict.seconds
+    return {"seconds_per_episode": total / n_episodes, "steps_per_episode": steps / n_episodes,
+            "ms_per_step": 1e3 * total / steps, "simulation_s": simulation,
+            "action_selection_s": evaluate.seconds,
+            "other_s": total - simulation - evaluate.seconds, "total_s": total}
+
+
+def bench_slice(policy: str, n_episodes: int) -> float:
+    """Measured wall seconds per RL episode of a real Trainer run (process collector)."""
+    from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
+
+    settings = TrainSettings(policy=policy, env=train_env(POLICIES[policy]),
+                             il=ILSettings(episodes=32, epochs=1),
+                             train=RLSettings(episodes=n_episodes, val_episodes=0,
+                                              checkpoint_interval=10 ** 9),
+                             final_eval_episodes=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Trainer(settings, tmp, progress=False, tensorboard=False)
+        trainer.run()
+        t = trainer.timings
+        return (t["rl_wait"] + t["rl_update"] + t["rl_other"]) / n_episodes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--updates", type=int, default=300, help="timed batches per repeat")
+    parser.add_argument("--episodes", type=int, default=6, help="timed collection episodes")
+    parser.add_argument("--slice", type=int, default=0, help="also run N real RL episodes")
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES))
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results/train_speed.json"))
+    args = parser.parse_args()
+    from socialzoo.sim import set_sim_threads
+
+    set_sim_threads(1)  # as the learner and the collector run (see Trainer.run)
+    torch.set_num_threads(1)
+    results = {}
+    for policy in args.policies:
+        cfg = train_env(POLICIES[policy])
+        run_demonstrations(cfg, [1000], seed=0, slots=1)  # compile / warm up
+        start = time.perf_counter()
+        demos = run_demonstrations(cfg, list(range(64)), seed=0, slots=32)
+        demo_s = (time.perf_counter() - start) / len(demos)
+        update_s = bench_updates(policy, demos, args.updates)
+        plain_s = bench_updates(policy, demos, args.updates, plain=True)
+        coll = bench_collection(policy, args.episodes)
+        rl_update_ep = BATCHES * update_s
+        il = IL_EPISODES * demo_s / 2 + IL_EPOCHS * (CAPACITY / BATCH) * update_s
+        overlapped = il + RL_EPISODES * max(rl_update_ep, coll["seconds_per_episode"])
+        inline = il + RL_EPISODES * (rl_update_ep + coll["seconds_per_episode"])
+        busy = rl_update_ep + coll["seconds_per_episode"]
+        row = {
+            "n_humans": POLICIES[policy], "ms_per_update": 1e3 * update_s,
+            "ms_per_update_plain_pytorch": 1e3 * plain_s,
+            "updates_per_s": 1.0 / update_s,
+            "collect_episodes_per_s": 1.0 / coll["seconds_per_episode"],
+            "collect": coll, "demo_episodes_per_s": 1.0 / demo_s,
+            "share": {"simulation": coll["simulation_s"] / coll["total_s"]
+                      * coll["seconds_per_episode"] / busy,
+                      "action_selection": coll["action_selection_s"] / coll["total_s"]
+                      * coll["seconds_per_episode"] / busy,
+                      "updates": rl_update_ep / busy},
+            "extrapolated_full_run_min": {"process_lag1": overlapped / 60,
+                                          "inline": inline / 60,
+                                          "floor_updates_only": (RL_EPISODES * BATCHES
+                                                                 * update_s) / 60},
+        }
+        if args.slice:
+            per_episode = bench_slice(policy, args.slice)
+            row["slice"] = {"episodes": args.slice, "wall_s_per_episode": per_episode,
+                            "extrapolated_rl_min": RL_EPISODES * per_episode / 60}
+        results[policy] = row
+    header = (f"{'policy':7s} {'ms/update':>9s} {'plain':>6s} {'upd/s':>7s} {'coll ep/s':>9s} "
+              f"{'ms/step':>8s} {'sim':>5s} {'select':>6s} {'update':>6s} "
+              f"{'full run min (overlap / inline)':>32s}")
+    print(header)
+    for policy, r in results.items():
+        s, f = r["share"], r["extrapolated_full_run_min"]
+        print(f"{policy:7s} {r['ms_per_update']:9.2f} {r['ms_per_update_plain_pytorch']:6.2f} "
+              f"{r['updates_per_s']:7.0f} "
+              f"{r['collect_episodes_per_s']:9.2f} {r['collect']['ms_per_step']:8.2f} "
+              f"{s['simulation']:5.0%} {s['action_selection']:6.0%} {s['updates']:6.0%} "
+              f"{f['process_lag1']:15.1f} / {f['inline']:.1f}")
+        if "slice" in r:
+            print(f"{'':7s} measured slice: {r['slice']['wall_s_per_episode']:.3f} s/episode "
+                  f"-> RL part {r['slice']['extrapolated_rl_min']:.1f} min")
+    payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                           "torch": torch.__version__, "torch_threads": 1,
+                           "load_average": os.getloadavg()},
+               "settings": {"scenario": "hs", "human_model": "hsfm", "human_dt": 0.0125,
+                            "batch": BATCH, "batches_per_episode": BATCHES,
+                            "rl_episodes": RL_EPISODES, "il_episodes": IL_EPISODES,
+                            "il_epochs": IL_EPOCHS, "capacity": CAPACITY},
+               "results": results}
+    atomic_write_text(args.out, json.dumps(payload, indent=2))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

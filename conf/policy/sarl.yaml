@@ -1,0 +1,11 @@
+# SARL (trained value policy). Evaluate: python evaluate.py policy=sarl checkpoint=PATH
+# Train: python train.py policy=sarl (see conf/train.yaml).
+name: sarl
+params: {}              # robot-policy options for evaluate.py, e.g. predictor: constant_velocity
+network:                # train.py: the value network (the reference's dims)
+  mlp1_dims: [150, 100]
+  mlp2_dims: [100, 50]
+  attention_dims: [100, 100, 1]
+  mlp3_dims: [150, 100, 100, 1]
+training_humans: 5      # train.py's default n_humans for this policy
+max_training_humans: null

@@ -1,0 +1,130 @@
+"""Trained value-based robot policies ("cadrl", "sarl") behind the shared interface.
+
+``make_policy("sarl", checkpoint="runs/.../checkpoints/best.pt")`` loads a checkpoint
+written by ``train.py`` (see :mod:`socialzoo.rl.checkpoint`) and acts greedily by the
+one-step look-ahead over the 81 actions (:mod:`socialzoo.rl.lookahead`).
+
+The humans' next state for the look-ahead: the robot policy interface only sees the
+observation, so by default the policy predicts it at constant velocity (CrowdNav's
+choice). :meth:`LearnedValuePolicy.bind` hands it an env's
+:class:`~socialzoo.envs.core.SocialNavCore`, after which ``predictor="model"`` queries the
+crowd's motion model as the reference's test runs did.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import torch
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.policies.base import RobotPolicy, register_policy
+from socialzoo.policies.cadrl import CADRLValueNet
+from socialzoo.policies.joint_state import joint_state
+from socialzoo.policies.sarl import SARLValueNet
+
+VALUE_NETWORKS = {"cadrl": CADRLValueNet, "sarl": SARLValueNet}
+
+
+class LearnedValuePolicy(RobotPolicy):
+    """Greedy one-step look-ahead with a trained value network.
+
+    Args:
+        checkpoint: path of a ``train.py`` checkpoint (``best.pt`` / ``last.pt``).
+        predictor: "constant_velocity" (default) or "model" (needs :meth:`bind`).
+        network: an already built value network instead of a checkpoint (tests, training).
+    """
+
+    action_types = ("continuous", "discrete")
+    network_kind = ""
+
+    def __init__(self, checkpoint: str | None = None, predictor: str = "constant_velocity",
+                 network: torch.nn.Module | None = None) -> None:
+        from socialzoo.rl.checkpoint import load_checkpoint, network_from_checkpoint
+        from socialzoo.rl.lookahead import check_predictor
+
+        check_predictor(predictor)
+        self.predictor_name = predictor
+        self.checkpoint_data = None
+        if network is None:
+            if checkpoint is None:
+                raise ValueError(f"policy {self.name!r} needs checkpoint=PATH (a train.py "
+                                 "checkpoint such as runs/<run>/checkpoints/best.pt)")
+            data = load_checkpoint(checkpoint)
+            if data["network"]["kind"] != self.network_kind:
+                raise ValueError(f"checkpoint {checkpoint!r} holds a "
+                                 f"{data['network']['kind']!r} network, not {self.network_kind!r}")
+            network = network_from_checkpoint(data)
+            self.checkpoint_data = {k: v for k, v in data.items()
+                                    if k not in ("weights", "training")}
+        self.network = network.eval()
+        self._core = None
+        self.planner = None
+
+    def bind(self, core) -> None:
+        """Let the look-ahead read the env's simulator state (``predictor="model"``)."""
+        self._core = core
+
+    def reset(self, config: EnvConfig, seed: int | None = None) -> None:
+        super().reset(config, seed)
+        from socialzoo.rl.lookahead import HumanPredictor, LookaheadPlanner
+
+        if config.n_humans < 1:
+            raise ValueError(f"policy {self.name!r} scores robot-human pairs: it needs "
+                             "n_humans >= 1")
+        if self.planner is None or self.planner.config != config:
+            self.planner = LookaheadPlanner(self.network, config)
+            self.predictor = HumanPredictor(config, self.predictor_name)
+
+    def _next_humans(self, humans: np.ndarray):
+        if self.predictor_name == "model":
+            if self._core is None:
+                raise RuntimeError(f"policy {self.name!r} with predictor='model' needs the "
+                                   "env's core: call policy.bind(env.core) first")
+            return self.predictor.from_core(self._core)
+        return self.predictor.from_observation(humans)
+
+    def action_values(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Look-ahead values [81] of the actions for one observation."""
+        if self.planner is None:
+            raise RuntimeError("call reset(config) before act()")
+        robot = np.asarray(observation["robot"], dtype=np.float64)[None]
+        humans = np.asarray(observation["humans"], dtype=np.float64)[None]
+        return self.planner.evaluate(robot, humans, *self._next_humans(humans)).values[0]
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        index = int(np.argmax(self.action_values(observation)))
+        if self.config.action_type == "discrete":
+            return np.int64(index)
+        return self.planner.action_set[index].copy()
+
+    def value(self, observation: Mapping[str, np.ndarray]) -> float:
+        """V(s) of the current joint state."""
+        states = self._joint(observation)
+        with torch.no_grad():
+            return float(self.network(states)[0, 0])
+
+    @staticmethod
+    def _joint(observation: Mapping[str, np.ndarray]) -> torch.Tensor:
+        robot = torch.as_tensor(np.asarray(observation["robot"]), dtype=torch.float32)[None]
+        humans = torch.as_tensor(np.asarray(observation["humans"]), dtype=torch.float32)[None]
+        return joint_state(robot, humans)
+
+
+@register_policy("cadrl")
+class CADRLPolicy(LearnedValuePolicy):
+    """CADRL: value = min over the robot-human pairs (trained with one human)."""
+
+    network_kind = "cadrl"
+
+
+@register_policy("sarl")
+class SARLPolicy(LearnedValuePolicy):
+    """SARL: attention-pooled crowd value; :meth:`attention_weights` for figures."""
+
+    network_kind = "sarl"
+
+    def attention_weights(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The attention weights [N] of the humans in the current joint state."""
+        return self.network.attention_weights(self._joint(observation))[0].numpy()

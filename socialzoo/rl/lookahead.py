@@ -1,0 +1,244 @@
+"""One-step look-ahead action selection over the 81 discrete actions, batched.
+
+V(s) = max_a [R(s, a) + γ̄ V(s'_a)]: for every action a of the reference's set
+(:func:`socialzoo.envs.discrete_action_set`), the robot moves to p + a Δt with velocity a,
+the humans move to their predicted next state, R(s, a) is the training env's look-ahead
+reward (closest approach of the straight-line relative motion over Δt from the current
+positions and velocities, :func:`socialzoo.envs.reward.lookahead_min_distance` and
+:func:`~socialzoo.envs.reward.step_reward`), and one forward pass of the value network
+scores the joint states of all B states × 81 actions × N humans at once.
+
+The humans' next state (``predictor``):
+
+* ``"model"`` (the reference's choice): one robot step (``robot_step / human_dt``
+  substeps) of the crowd's own motion model from the full crowd state, on a copy and with
+  a separate model instance; with the robot invisible (training) the humans' next state
+  does not depend on the robot's action, so one prediction serves all 81 actions (a
+  visible robot is taken to keep its current velocity). It needs the simulator state, so
+  it is available where the env's :class:`~socialzoo.envs.core.SocialNavCore` is.
+* ``"constant_velocity"`` (CrowdNav's): p + v Δt, v — from the observation alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES, SocialNavCore
+from socialzoo.envs.reward import lookahead_min_distance, step_reward
+from socialzoo.envs.robot import discrete_action_set
+from socialzoo.policies.joint_state import (
+    joint_state,
+    lookahead_joint_states,
+    rotated_joint_state,
+)
+from socialzoo.sim import CrowdState, RobotState, make_model
+
+PREDICTORS = ("model", "constant_velocity")
+
+_RP = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
+_RV = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
+_RG = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
+_RR = ROBOT_FEATURES.index("radius")
+_RM = ROBOT_FEATURES.index("v_max")
+_HP = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
+_HV = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
+_HR = AGENT_FEATURES.index("radius")
+
+
+def check_predictor(predictor: str) -> None:
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor must be one of {PREDICTORS}, got {predictor!r}")
+
+
+class HumanPredictor:
+    """The humans' state one robot step ahead, by the crowd's model or constant velocity."""
+
+    def __init__(self, config: EnvConfig, predictor: str = "model") -> None:
+        check_predictor(predictor)
+        self.config = config
+        self.predictor = predictor
+        self.model = make_model(config.human_model, config.human_model_params) \
+            if predictor == "model" else None
+
+    def from_core(self, core: SocialNavCore) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted (position [B, N, 2], velocity [B, N, 2]) of the core's humans."""
+        s = core.state
+        if self.predictor == "constant_velocity":
+            return s.position + s.velocity * self.config.robot_step, s.velocity.copy()
+        state = CrowdState(**{k: v.copy() for k, v in s.__dict__.items()})
+        robot = None
+        if core.robot.visible.any():
+            r = core.robot
+            robot = RobotState(r.position.copy(), r.velocity.copy(), r.radius.copy(),
+                               r.visible.copy())
+        cfg = self.config
+        if all(o is core.obstacles[0] for o in core.obstacles) or core.batch_size == 1:
+            self.model.advance(state, cfg.substeps, cfg.human_dt, core.obstacles[0], robot=robot)
+        else:  # per-episode obstacles: one episode at a time
+            for b in range(core.batch_size):
+                one = CrowdState(**{k: v[b:b + 1] for k, v in state.__dict__.items()})
+                one_robot = None if robot is None else RobotState(
+                    robot.position[b:b + 1], robot.velocity[b:b + 1], robot.radius[b:b + 1],
+                    robot.visible[b:b + 1])
+                self.model.advance(one, cfg.substeps, cfg.human_dt, core.obstacles[b],
+                                   robot=one_robot)
+                for k, v in one.__dict__.items():
+                    getattr(state, k)[b] = v[0]
+        return state.position, state.velocity
+
+    def from_observation(self, humans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Constant-velocity prediction from observed humans [..., N, 7]."""
+        humans = np.asarray(humans, dtype=np.float64)
+        velocity = humans[..., _HV]
+        return humans[..., _HP] + velocity * self.config.robot_step, velocity.copy()
+
+
+@dataclass
+class LookaheadResult:
+    values: np.ndarray   # [B, A] R(s, a) + γ̄ V(s'_a)
+    rewards: np.ndarray  # [B, A]
+    actions: np.ndarray  # [B] greedy action index
+
+
+class LookaheadPlanner:
+    """Scores all discrete actions of B states with one value-network forward pass."""
+
+    def __init__(self, network: nn.Module, config: EnvConfig) -> None:
+        self.network = network
+        self.config = config
+        self.action_set = discrete_action_set(config.robot_v_max)  # [A, 2] float64
+        self._actions_t = torch.as_tensor(self.action_set, dtype=torch.float32)
+        self.discount = config.discount
+
+    @property
+    def n_actions(self) -> int:
+        return self.action_set.shape[0]
+
+    def rewards(self, robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
+        """R(s, a) [B, A] of the look-ahead reward for every action.
+
+        robot [B, 9] and humans [B, N, 7] are observations (float64). The time limit is
+        not applied (it ends the episode whatever the action).
+        """
+        cfg = self.config
+        b, a = robot.shape[0], self.n_actions
+        n = humans.shape[1]
+        position = np.repeat(robot[:, _RP], a, axis=0)                 # [B*A, 2]
+        velocity = np.tile(self.action_set, (b, 1))                   # [B*A, 2]
+        radius = np.repeat(robot[:, _RR], a)
+        hp = np.repeat(humans[:, :, _HP], a, axis=0).reshape(b * a, n, 2)
+        hv = np.repeat(humans[:, :, _HV], a, axis=0).reshape(b * a, n, 2)
+        hr = np.repeat(humans[:, :, _HR], a, axis=0).reshape(b * a, n)
+        distance = lookahead_min_distance(position, velocity, hp, hv, hr, radius, cfg.robot_step)
+        end = position + velocity * cfg.robot_step
+        goal = np.repeat(robot[:, _RG], a, axis=0)
+        reached = np.linalg.norm(end - goal, axis=1) < radius
+        reward, _ = step_reward(
+            distance, reached, np.zeros(b * a, dtype=bool), distance < 0,
+            success_reward=cfg.success_reward, collision_penalty=cfg.collision_penalty,
+            discomfort_dist=cfg.discomfort_dist, discomfort_factor=cfg.discomfort_factor,
+            robot_step=cfg.robot_step, timeout_overrides=True)
+        return reward.reshape(b, a)
+
+    def next_joint_states(self, robot: np.ndarray, next_position: np.ndarray,
+                          next_velocity: np.ndarray, human_radius: np.ndarray) -> torch.Tensor:
+        """Joint states [B, A, N, 13] after each action (float32), compiled."""
+        return lookahead_joint_states(robot[:, _RP], robot[:, _RG], robot[:, _RR],
+                                      robot[:, _RM], self.action_set, self.config.robot_step,
+                                      next_position, next_velocity, human_radius)
+
+    def next_joint_states_reference(self, robot: np.ndarray, next_position: np.ndarray,
+                                    next_velocity: np.ndarray,
+                                    human_radius: np.ndarray) -> torch.Tensor:
+        """The same with :func:`rotated_joint_state` (float32 torch ops; for tests)."""
+        f32 = torch.float32
+        r = torch.as_tensor(robot, dtype=f32)
+        acts = self._actions_t
+        robot_next = r[:, None, _RP] + acts[None] * self.config.robot_step  # [B, A, 2]
+        vel = acts[None].expand_as(robot_next)
+        return rotated_joint_state(
+            robot_next, vel, r[:, None, _RG], r[:, None, _RR], r[:, None, _RM],
+            torch.as_tensor(next_position, dtype=f32)[:, None],
+            torch.as_tensor(next_velocity, dtype=f32)[:, None],
+            torch.as_tensor(human_radius, dtype=f32)[:, None])
+
+    def evaluate(self, robot: np.ndarray, humans: np.ndarray, next_position: np.ndarray,
+                 next_velocity: np.ndarray) -> LookaheadResult:
+        """Look-ahead values of all actions for B states (one forward pass)."""
+        robot = np.asarray(robot, dtype=np.float64)
+        humans = np.asarray(humans, dtype=np.float64)
+        rewards = self.rewards(robot, humans)
+        states = self.next_joint_states(robot, next_position, next_velocity, humans[..., _HR])
+        with torch.inference_mode():
+            values = self.network(states)[..., 0].double().numpy()
+        total = rewards + self.discount * values
+        return LookaheadResult(total, rewards, np.argmax(total, axis=1))
+
+
+def epsilon_greedy(greedy: int, epsilon: float, n_actions: int, rng: np.random.Generator) -> int:
+    """The reference's rule: with probability ε a uniformly random action, else greedy.
+
+    Exactly one uniform draw decides, and a random action draws one more integer.
+    """
+    if rng.random() < epsilon:
+        return int(rng.integers(n_actions))
+    return int(greedy)
+
+
+class LookaheadActor(TensorDictModuleBase):
+    """The look-ahead policy as a torchrl module: ``robot``/``humans`` -> ``action``.
+
+    For :class:`~socialzoo.envs.torchrl_env.SocialNavBatchEnv` (discrete actions). With
+    ``predictor="model"`` it reads the env's simulator state (``core``). ε-greedy with
+    its own generator (``set_episode``); ``epsilon=0`` is greedy.
+    """
+
+    in_keys = ["robot", "humans"]
+    out_keys = ["action", "joint_state"]
+
+    def __init__(self, planner: LookaheadPlanner, predictor: HumanPredictor,
+                 core: SocialNavCore | None = None, epsilon: float = 0.0,
+                 rng: np.random.Generator | None = None) -> None:
+        super().__init__()
+        if predictor.predictor == "model" and core is None:
+            raise ValueError("predictor='model' needs the env's core")
+        self.planner = planner
+        self.predictor = predictor
+        self.core = core
+        self.epsilon = float(epsilon)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+
+    def set_episode(self, epsilon: float, rng: np.random.Generator) -> None:
+        self.epsilon = float(epsilon)
+        self.rng = rng
+
+    def select(self, robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
+        """Action indices [B] for observations robot [B, 9], humans [B, N, 7]."""
+        b = robot.shape[0]
+        explore = [self.rng.random() < self.epsilon for _ in range(b)]
+        actions = np.zeros(b, dtype=np.int64)
+        if not all(explore):
+            if self.predictor.predictor == "model":
+                nxt = self.predictor.from_core(self.core)
+            else:
+                nxt = self.predictor.from_observation(humans)
+            actions[:] = self.planner.evaluate(robot, humans, *nxt).actions
+        for i in range(b):
+            if explore[i]:
+                actions[i] = self.rng.integers(self.planner.n_actions)
+        return actions
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        robot = tensordict.get("robot")
+        humans = tensordict.get("humans")
+        actions = self.select(robot.double().numpy(), humans.double().numpy())
+        tensordict.set("action", torch.as_tensor(actions, dtype=torch.int64))
+        tensordict.set("joint_state", joint_state(robot, humans))
+        return tensordict
