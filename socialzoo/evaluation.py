@@ -29,8 +29,8 @@ import numpy as np
 from socialzoo.io import atomic_write_text
 from socialzoo.metrics import METRIC_NAMES, aggregate
 
-SETTING_COLUMNS = ("policy", "checkpoint", "scenario", "human_model", "n_humans", "noise",
-                   "robot_visible")
+SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
+                   "human_model", "n_humans", "noise", "robot_visible")
 EPISODE_COLUMNS = (*SETTING_COLUMNS, "trial", "seed", "outcome", "steps", *METRIC_NAMES)
 
 
@@ -77,6 +77,8 @@ def build(setting: EvalSetting):
     if setting.checkpoint is not None:
         options["checkpoint"] = setting.checkpoint
     policy = make_policy(setting.policy, **options)
+    if hasattr(policy, "bind"):  # learned policies may query the crowd's own motion model
+        policy.bind(env.core)
     policy.reset(env.config)  # validates the policy against the env (action type, layout)
     return env, policy
 
@@ -99,8 +101,11 @@ def run_episode(env, policy, seed: int) -> tuple[dict[str, Any], Any]:
 def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None,
                 save_episodes: int) -> list[dict[str, Any]]:
     """Worker task: run the given trial indices of one setting."""
+    import torch
+
+    torch.set_num_threads(1)  # one core per worker: the workers already use them all
     env, policy = build(setting)
-    prefix = setting.row_prefix()
+    prefix = {**setting.row_prefix(), **policy.training_setting()}
     rows = []
     for trial in trials:
         seed = setting.seed_offset + trial
@@ -133,7 +138,8 @@ def read_episodes(path: str | os.PathLike) -> list[dict[str, Any]]:
 
 
 def _parse(key: str, value: str) -> Any:
-    if key in ("policy", "checkpoint", "scenario", "human_model", "outcome"):
+    if key in ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
+               "human_model", "outcome"):
         return value
     if key == "robot_visible":
         return value == "True"

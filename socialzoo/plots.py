@@ -9,6 +9,7 @@ draws, as PNG and PDF:
   number of humans, one line per policy (mean and 95 % CI; success-only metrics over the
   successful episodes, as the study averages them);
 * ``boxplot_<metric>``: per-episode distributions per test human model and policy;
+* ``boxplot_training_<metric>``: the same per training human model (trained policies);
 * ``noise_<scenario>_<human model>``: metrics against the noise level, where several noise
   levels were evaluated.
 """
@@ -129,33 +130,48 @@ def noise_figures(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
     return paths
 
 
-def box_figures(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
-    """Per-episode distributions per test human model (boxes) and policy (panels)."""
+def _box_figures(rows: Sequence[dict[str, Any]], key: str, label: str, prefix: str,
+                 out_dir: Path) -> list[Path]:
     paths = []
     policies = sorted({r["policy"] for r in rows})
-    models = sorted({r["human_model"] for r in rows})
+    groups = sorted({r[key] for r in rows})
     for metric in BOX_METRICS:
         fig, axes = plt.subplots(1, len(policies), figsize=(4 * len(policies), 3.5),
                                  squeeze=False)
         for ax, policy in zip(axes[0], policies, strict=True):
-            data = [metric_values([r for r in rows if r["policy"] == policy
-                                   and r["human_model"] == m], metric) for m in models]
-            ax.boxplot([d if d.size else np.array([np.nan]) for d in data],
-                       tick_labels=models)
+            data = [metric_values([r for r in rows if r["policy"] == policy and r[key] == g],
+                                  metric) for g in groups]
+            ax.boxplot([d if d.size else np.array([np.nan]) for d in data], tick_labels=groups)
             ax.set_title(policy)
-            ax.set_xlabel("test human model")
+            ax.set_xlabel(label)
             ax.grid(alpha=0.3)
         axes[0, 0].set_ylabel(metric.replace("_", " "))
         fig.tight_layout()
-        paths += _save(fig, out_dir, f"boxplot_{metric}")
+        paths += _save(fig, out_dir, f"{prefix}{metric}")
     return paths
+
+
+def box_figures(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
+    """Per-episode distributions per test human model (boxes) and policy (panels)."""
+    return _box_figures(rows, "human_model", "test human model", "boxplot_", out_dir)
+
+
+def training_box_figures(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
+    """Per-episode distributions per *training* human model of trained policies (the
+    study's cross-model box plots); nothing when only baselines were evaluated."""
+    trained = [r for r in rows if r.get("train_human_model")]
+    if not trained:
+        return []
+    return _box_figures(trained, "train_human_model", "training human model",
+                        "boxplot_training_", out_dir)
 
 
 def plot_results(results_dir: str | Path, out_dir: str | Path | None = None) -> list[Path]:
     """Draw every figure for the results below ``results_dir``; returns the files written."""
     rows = load_results(results_dir)
     out = Path(out_dir) if out_dir is not None else Path(results_dir) / "figures"
-    return density_figures(rows, out) + box_figures(rows, out) + noise_figures(rows, out)
+    return (density_figures(rows, out) + box_figures(rows, out)
+            + training_box_figures(rows, out) + noise_figures(rows, out))
 
 
 def main(argv: Sequence[str] | None = None) -> None:

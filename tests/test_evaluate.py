@@ -72,3 +72,17 @@ def test_evaluate_cli_multirun_then_plots(tmp_path):
     names = {p.name for p in figures}
     assert "density_cc_sfm.png" in names and "density_cc_sfm.pdf" in names
     assert all(p.stat().st_size > 1000 for p in figures)
+
+
+def test_training_box_plots_appear_for_trained_policies(tmp_path):
+    from socialzoo.plots import training_box_figures
+
+    base = {"policy": "sarl", "scenario": "cc", "human_model": "sfm", "n_humans": 5,
+            "noise": 0.0, "success": 1.0, "time_to_goal": 12.0, "path_length": 14.0,
+            "average_speed": 1.0, "space_compliance": 0.9, "average_acceleration": 0.1,
+            "min_distance": 0.3}
+    rows = [{**base, "train_human_model": m, "time_to_goal": 12.0 + k}
+            for k, m in enumerate(["orca", "sfm", "hsfm"] * 3)]
+    paths = training_box_figures(rows, tmp_path)
+    assert {p.name for p in paths} >= {"boxplot_training_time_to_goal.png"}
+    assert training_box_figures([{**base, "train_human_model": ""}], tmp_path) == []

@@ -77,6 +77,14 @@ class RobotPolicy(ABC):
                              f"robot_kinematics={config.robot_kinematics!r}")
         self.config = config
 
+    def training_setting(self) -> dict[str, str]:
+        """The scenario and human model a trained policy learned in (empty strings for
+        policies that were not trained), read from its checkpoint's resolved config."""
+        data = getattr(self, "checkpoint_data", None) or {}
+        config = data.get("config") or {}
+        return {"train_scenario": str((config.get("scenario") or {}).get("name", "")),
+                "train_human_model": str((config.get("human_model") or {}).get("name", ""))}
+
     @abstractmethod
     def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         """The robot's action for its observation ``{"robot": [9], "humans": [N, 7]}``."""
