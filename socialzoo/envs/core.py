@@ -49,6 +49,17 @@ HUMAN_SELF_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "h
 #: Features of the robot in a human's observation (all 0 when the robot is invisible).
 HUMAN_ROBOT_FEATURES = ("px", "py", "vx", "vy", "radius", "visible")
 
+#: Where the quantities policies read sit in the robot's own features ...
+ROBOT_POSITION = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
+ROBOT_VELOCITY = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
+ROBOT_GOAL = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
+ROBOT_RADIUS = ROBOT_FEATURES.index("radius")
+ROBOT_V_MAX = ROBOT_FEATURES.index("v_max")
+#: ... and in each observed human's.
+HUMAN_POSITION = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
+HUMAN_VELOCITY = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
+HUMAN_RADIUS = AGENT_FEATURES.index("radius")
+
 #: An external human action within this distance (m/s) of the scripted intent is treated
 #: as scripted (covers float32 round-off of observations and actions).
 SCRIPTED_MATCH_TOL = 1e-5

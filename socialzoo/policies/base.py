@@ -19,16 +19,16 @@ from typing import Any
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES
-
-ROBOT_POSITION = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
-ROBOT_VELOCITY = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
-ROBOT_GOAL = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
-ROBOT_RADIUS = ROBOT_FEATURES.index("radius")
-ROBOT_V_MAX = ROBOT_FEATURES.index("v_max")
-HUMAN_POSITION = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
-HUMAN_VELOCITY = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
-HUMAN_RADIUS = AGENT_FEATURES.index("radius")
+from socialzoo.envs.core import (  # noqa: F401  (re-exported for policies)
+    HUMAN_POSITION,
+    HUMAN_RADIUS,
+    HUMAN_VELOCITY,
+    ROBOT_GOAL,
+    ROBOT_POSITION,
+    ROBOT_RADIUS,
+    ROBOT_V_MAX,
+    ROBOT_VELOCITY,
+)
 
 POLICIES: dict[str, type[RobotPolicy]] = {}
 

@@ -30,7 +30,17 @@ from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES, SocialNavCore
+from socialzoo.envs.core import (
+    HUMAN_POSITION,
+    HUMAN_RADIUS,
+    HUMAN_VELOCITY,
+    ROBOT_GOAL,
+    ROBOT_POSITION,
+    ROBOT_RADIUS,
+    ROBOT_V_MAX,
+    ROBOT_VELOCITY,
+    SocialNavCore,
+)
 from socialzoo.envs.reward import lookahead_min_distance, step_reward
 from socialzoo.envs.robot import discrete_action_set
 from socialzoo.policies.joint_state import (
@@ -42,14 +52,8 @@ from socialzoo.sim import CrowdState, RobotState, make_model
 
 PREDICTORS = ("model", "constant_velocity")
 
-_RP = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
-_RV = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
-_RG = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
-_RR = ROBOT_FEATURES.index("radius")
-_RM = ROBOT_FEATURES.index("v_max")
-_HP = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
-_HV = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
-_HR = AGENT_FEATURES.index("radius")
+_RP, _RV, _RG, _RR, _RM = ROBOT_POSITION, ROBOT_VELOCITY, ROBOT_GOAL, ROBOT_RADIUS, ROBOT_V_MAX
+_HP, _HV, _HR = HUMAN_POSITION, HUMAN_VELOCITY, HUMAN_RADIUS
 
 
 def check_predictor(predictor: str) -> None:
