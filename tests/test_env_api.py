@@ -226,3 +226,19 @@ def test_config_object_and_keywords_agree():
         SocialNavParallelEnv(cfg, n_humans=3)
     assert cfg.discount == pytest.approx(0.9 ** 0.25)
     assert cfg.substeps == 25 and cfg.max_steps == 200
+
+
+def test_gym_and_parallel_infos_carry_the_same_keys():
+    import gymnasium
+
+    gym_env = gymnasium.make("socialzoo/SocialNav-v0", n_humans=0)
+    gym_env.reset(seed=4)
+    par = socialzoo.parallel_env(n_humans=0)
+    par.reset(seed=4)
+    while True:
+        _, _, terminated, truncated, gym_info = gym_env.step(np.array([0.0, 1.0], np.float32))
+        _, _, _, _, infos = par.step({"robot": np.array([0.0, 1.0], np.float32)})
+        assert set(gym_info) == set(infos["robot"])
+        if terminated or truncated:
+            break
+    assert gym_info["episode"] == infos["robot"]["episode"]

@@ -2,7 +2,8 @@
 
 ``gymnasium.make("socialzoo/SocialNav-v0", scenario="pt", n_humans=10)`` (registered when
 ``socialzoo`` is imported). The observation is the robot's flat vector: its 9 own
-features then 7 per human (see :mod:`socialzoo.envs.core`); the action is the robot's.
+features then 7 per human (see :mod:`socialzoo.envs.core`); the action is the robot's;
+``info`` carries the same keys as the ParallelEnv's ``infos["robot"]``.
 """
 
 from __future__ import annotations
@@ -51,11 +52,13 @@ class SocialNavGymEnv(gymnasium.Env):
         robot_action = sz_spaces.check_robot_action(self.config, action)
         result = self.core.step(robot_action[None])
         info: dict[str, Any] = {"outcome": OUTCOME_NAMES[int(result.outcome[0])],
-                                "min_distance": float(result.min_distance[0])}
+                                "time": float(self.core.time[0]),
+                                "min_distance": float(result.min_distance[0]),
+                                "discounted_return": float(self.core.discounted_return[0])}
         if (result.terminated[0] or result.truncated[0]) and self.core.finished_records[0]:
-            info["episode_metrics"] = episode_metrics(self.core.finished_records[0],
-                                                      gamma=self.config.gamma,
-                                                      v_max=self.config.robot_v_max)
+            info["episode"] = episode_metrics(self.core.finished_records[0],
+                                              gamma=self.config.gamma,
+                                              v_max=self.config.robot_v_max)
         return (self._observation(), float(result.reward[0]), bool(result.terminated[0]),
                 bool(result.truncated[0]), info)
 
