@@ -82,7 +82,7 @@ def simulate_crowd(
         moved = sc.update(layout, state.position[0], state.velocity[0], rng)
         state.goal[0] = layout.goal
         if moved.any():
-            reset_agents(state, moved)
+            state.reset_agents(0, moved)
         respawned.append(moved)
         record()
     out: dict[str, Any] = {k: np.stack(v) for k, v in frames.items()}
@@ -91,14 +91,3 @@ def simulate_crowd(
                layout=initial_layout)
     return out
 
-
-def reset_agents(state: CrowdState, mask: np.ndarray, crowd: int = 0) -> None:
-    """Zero the motion state of teleported agents of one crowd (mask [N]).
-
-    Velocity, body velocity and angular velocity become 0; the heading faces the goal.
-    """
-    to_goal = state.goal[crowd, mask] - state.position[crowd, mask]
-    state.velocity[crowd, mask] = 0.0
-    state.body_velocity[crowd, mask] = 0.0
-    state.angular_velocity[crowd, mask] = 0.0
-    state.heading[crowd, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])

@@ -239,7 +239,7 @@ class SocialNavCore:
             moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
             s.goal[b] = layout.goal
             if moved.any():
-                _reset_agents(s, b, moved)
+                s.reset_agents(b, moved)
         end = start_robot + u * cfg.robot_step if lookahead else self.robot.position
         reward, outcome, terminated, truncated = finish_step(
             end, self.robot_goal, self.robot.radius, ahead if lookahead else min_dist,
@@ -394,15 +394,6 @@ def _slot_drive(drive: Drive | None, b: int) -> Drive | None:
 def _slot_robot(robot: RobotState, b: int) -> RobotState:
     return RobotState(robot.position[b:b + 1], robot.velocity[b:b + 1], robot.radius[b:b + 1],
                       robot.visible[b:b + 1])
-
-
-def _reset_agents(state: CrowdState, b: int, mask: np.ndarray) -> None:
-    """Teleported humans restart at rest, facing their goal."""
-    to_goal = state.goal[b, mask] - state.position[b, mask]
-    state.velocity[b, mask] = 0.0
-    state.body_velocity[b, mask] = 0.0
-    state.angular_velocity[b, mask] = 0.0
-    state.heading[b, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
 
 
 def _segment_point_distance(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -65,6 +65,14 @@ class CrowdState:
     def copy(self) -> CrowdState:
         return CrowdState(**{k: v.copy() for k, v in self.__dict__.items()})
 
+    def reset_agents(self, crowd: int, mask: np.ndarray) -> None:
+        """Teleported agents of one crowd (mask [N]) restart at rest, facing their goal."""
+        to_goal = self.goal[crowd, mask] - self.position[crowd, mask]
+        self.velocity[crowd, mask] = 0.0
+        self.body_velocity[crowd, mask] = 0.0
+        self.angular_velocity[crowd, mask] = 0.0
+        self.heading[crowd, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+
     @classmethod
     def from_init(cls, init: Mapping[str, object]) -> CrowdState:
         """Build a validated state from an ``init`` mapping.
