@@ -86,7 +86,7 @@ def bench_updates(policy: str, demos, n_updates: int, plain: bool = False) -> fl
             states, values = data["state"], data["value"]
             for i in range(n):
                 opt.zero_grad()
-                loss.value_loss(states[i], values[i]).backward()
+                loss.loss_and_grad(states[i], values[i])
                 opt.step()
 
     run(30)

@@ -55,6 +55,25 @@ def test_rewards_equal_the_env_reward_for_every_action():
     assert rewards.min() == cfg.collision_penalty and rewards.max() == cfg.success_reward
 
 
+@pytest.mark.parametrize("n_humans", [0, 1, 5])
+def test_compiled_rewards_equal_the_reference_exactly(n_humans):
+    rng = np.random.default_rng(n_humans)
+    cfg = EnvConfig(scenario="cc", human_model="sfm", n_humans=n_humans, robot_visible=False,
+                    reward_mode="lookahead", action_type="discrete")
+    planner = LookaheadPlanner(GoalDistanceValue(), cfg)
+    robot = np.zeros((6, 9))
+    robot[:, 0:2] = rng.uniform(-1, 1, (6, 2))
+    robot[:, 4:6] = robot[:, 0:2] + rng.uniform(-0.5, 0.5, (6, 2))  # goals nearby
+    robot[:, 6], robot[:, 7] = 0.3, 1.0
+    humans = np.zeros((6, n_humans, 7))
+    humans[..., 0:2] = rng.uniform(-1.5, 1.5, (6, n_humans, 2))
+    humans[..., 2:4] = rng.uniform(-1, 1, (6, n_humans, 2))
+    humans[..., 4] = rng.uniform(0.2, 0.4, (6, n_humans))
+    fast, ref = planner.rewards(robot, humans), planner.rewards_reference(robot, humans)
+    assert np.array_equal(fast, ref)
+    assert len(np.unique(ref)) > (3 if n_humans == 5 else 1)  # several reward cases occur
+
+
 def test_lookahead_picks_the_best_action_by_hand():
     cfg, core = _core()
     # no human nearby: all rewards 0, the best action is the fastest one toward the goal

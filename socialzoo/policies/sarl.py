@@ -25,6 +25,7 @@ With 5 humans this is about 17 % fewer multiply-adds per forward and backward pa
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
@@ -35,6 +36,23 @@ from socialzoo.policies.joint_state import JOINT_STATE_DIM, ROBOT_STATE_DIM
 
 DEFAULT_DIMS = {"mlp1_dims": (150, 100), "mlp2_dims": (100, 50),
                 "attention_dims": (100, 100, 1), "mlp3_dims": (150, 100, 100, 1)}
+
+
+@dataclass
+class SARLTrace:
+    """Intermediates of one evaluation of B states of N humans (rows R = B·N)."""
+
+    inputs: list[torch.Tensor]      # inputs of the mlp1 layers ([R, 13], then [R, width])
+    embedding: torch.Tensor         # e [R, E] (after ReLU)
+    stacked: torch.Tensor           # [mlp2 first weight; attention W_e] [H2 + A1, E]
+    w_glob: torch.Tensor            # attention W_g [A1, E]
+    pairwise: torch.Tensor          # r = relu(mlp2 first layer) [B, N, H2]
+    embedding_mean: torch.Tensor    # mean_i e_i [B, E]
+    att_inputs: list[torch.Tensor]  # inputs of the attention layers after the first
+    alpha: torch.Tensor             # attention weights [B, N]
+    pooled: torch.Tensor            # sum_i alpha_i r_i [B, H2]
+    m_inputs: list[torch.Tensor]    # inputs of the mlp3 layers ([B, 6 + D], ...)
+    value: torch.Tensor             # [B, 1]
 
 
 class SARLValueNet(nn.Module):
@@ -82,7 +100,17 @@ class SARLValueNet(nn.Module):
     # -- the fast, equal evaluation ------------------------------------------------------
 
     def forward(self, states: torch.Tensor, return_attention: bool = False):
-        """states [..., N, 13] (N >= 1) -> values [..., 1] (and attention weights [..., N])."""
+        """states [..., N, 13] (N >= 1) -> values [..., 1] (and attention weights [..., N]).
+
+        Without autograd (``no_grad`` / ``inference_mode``: action selection, target
+        values) it runs :meth:`trace`, which works in place on flat [rows, features]
+        matrices.
+        """
+        if not torch.is_grad_enabled() and states.dim() >= 2:
+            lead, (n, f) = states.shape[:-2], states.shape[-2:]
+            t = self.trace(states.reshape(-1, n, f))
+            value = t.value.view(*lead, 1)
+            return (value, t.alpha.view(*lead, n)) if return_attention else value
         x = states
         for layer in self.mlp1:
             x = layer(x)
@@ -107,6 +135,57 @@ class SARLValueNet(nn.Module):
         pooled = mlp2[-1](torch.matmul(weights.unsqueeze(-2), r).squeeze(-2))
         value = self.mlp3(torch.cat([states[..., 0, :ROBOT_STATE_DIM], pooled], dim=-1))
         return (value, weights) if return_attention else value
+
+    @torch.no_grad()
+    def trace(self, states: torch.Tensor) -> SARLTrace:
+        """The fast evaluation of states [B, N, 13] without autograd, keeping every
+        intermediate the hand-written gradient (:mod:`socialzoo.rl.fused`) needs."""
+        b, n, f = states.shape
+        rows = b * n
+        x = states.reshape(rows, f)
+        mlp1, mlp2 = self._linears("mlp1"), self._linears("mlp2")
+        attention, mlp3 = self._linears("attention"), self._linears("mlp3")
+        inputs = [x]
+        a = x
+        for layer in mlp1:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            inputs.append(a)
+        e = inputs.pop()
+        first2, hidden = mlp2[0], mlp2[1:-1]
+        att0 = attention[0]
+        h2, a1 = first2.out_features, att0.out_features
+        w_glob = att0.weight[:, self.embed_dim:]
+        stacked = torch.cat([first2.weight, att0.weight[:, :self.embed_dim]], dim=0)
+        z = torch.mm(e, stacked.t())
+        r = (z[:, :h2] + first2.bias).clamp_min_(0)
+        for layer in hidden:  # any further per-human layers (none by default)
+            r = torch.addmm(layer.bias, r, layer.weight.t()).clamp_min_(0)
+        e_mean = e.view(b, n, -1).mean(dim=1)
+        glob = torch.addmm(att0.bias, e_mean, w_glob.t())
+        a = (z[:, h2:].view(b, n, a1) + glob.unsqueeze(1)).clamp_min_(0).view(rows, a1)
+        att_inputs = [a]
+        for layer in attention[1:-1]:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            att_inputs.append(a)
+        scores = torch.addmm(attention[-1].bias, a, attention[-1].weight.t()).view(b, n)
+        alpha = torch.softmax(scores, dim=1)
+        r3 = r.view(b, n, -1)
+        pooled = torch.bmm(alpha.unsqueeze(1), r3).squeeze(1)
+        h = torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t())
+        a = torch.cat([states[:, 0, :ROBOT_STATE_DIM], h], dim=1)
+        m_inputs = [a]
+        for layer in mlp3[:-1]:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            m_inputs.append(a)
+        value = torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t())
+        return SARLTrace(inputs, e, stacked, w_glob, r3, e_mean, att_inputs, alpha, pooled,
+                         m_inputs, value)
+
+    def _linears(self, name: str) -> list[nn.Linear]:
+        cache = self.__dict__.setdefault("_linear_cache", {})
+        if name not in cache:
+            cache[name] = [m for m in getattr(self, name) if isinstance(m, nn.Linear)]
+        return cache[name]
 
     def attention_weights(self, states: torch.Tensor) -> torch.Tensor:
         """Softmax attention weights [..., N] over the humans of joint states [..., N, 13]."""

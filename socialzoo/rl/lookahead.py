@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 import torch
 from tensordict import TensorDictBase
@@ -129,8 +130,20 @@ class LookaheadPlanner:
         """R(s, a) [B, A] of the look-ahead reward for every action.
 
         robot [B, 9] and humans [B, N, 7] are observations (float64). The time limit is
-        not applied (it ends the episode whatever the action).
+        not applied (it ends the episode whatever the action). One compiled pass gives
+        exactly what :meth:`rewards_reference` (the env's reward functions) gives.
         """
+        cfg = self.config
+        b, a = robot.shape[0], self.n_actions
+        distance, reached = _candidate_outcomes(
+            np.ascontiguousarray(robot[:, _RP]), np.ascontiguousarray(robot[:, _RG]),
+            np.ascontiguousarray(robot[:, _RR]), self.action_set,
+            np.ascontiguousarray(humans[:, :, _HP]), np.ascontiguousarray(humans[:, :, _HV]),
+            np.ascontiguousarray(humans[:, :, _HR]), cfg.robot_step)
+        return self._reward(distance, reached, b * a).reshape(b, a)
+
+    def rewards_reference(self, robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
+        """:meth:`rewards` by the env's own numpy reward functions (for tests)."""
         cfg = self.config
         b, a = robot.shape[0], self.n_actions
         n = humans.shape[1]
@@ -144,12 +157,16 @@ class LookaheadPlanner:
         end = position + velocity * cfg.robot_step
         goal = np.repeat(robot[:, _RG], a, axis=0)
         reached = np.linalg.norm(end - goal, axis=1) < radius
+        return self._reward(distance, reached, b * a).reshape(b, a)
+
+    def _reward(self, distance: np.ndarray, reached: np.ndarray, count: int) -> np.ndarray:
+        cfg = self.config
         reward, _ = step_reward(
-            distance, reached, np.zeros(b * a, dtype=bool), distance < 0,
+            distance, reached, np.zeros(count, dtype=bool), distance < 0,
             success_reward=cfg.success_reward, collision_penalty=cfg.collision_penalty,
             discomfort_dist=cfg.discomfort_dist, discomfort_factor=cfg.discomfort_factor,
             robot_step=cfg.robot_step, timeout_overrides=True)
-        return reward.reshape(b, a)
+        return reward
 
     def next_joint_states(self, robot: np.ndarray, next_position: np.ndarray,
                           next_velocity: np.ndarray, human_radius: np.ndarray) -> torch.Tensor:
@@ -184,6 +201,40 @@ class LookaheadPlanner:
             values = self.network(states)[..., 0].double().numpy()
         total = rewards + self.discount * values
         return LookaheadResult(total, rewards, np.argmax(total, axis=1))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _candidate_outcomes(position, goal, radius, actions, human_position, human_velocity,
+                        human_radius, dt):
+    """Closest surface distance (m, +inf without humans) and goal reached, [B*A] each, of
+    every candidate velocity; the same floating-point operations as
+    :func:`~socialzoo.envs.reward.lookahead_min_distance`."""
+    b, n, a = position.shape[0], human_position.shape[1], actions.shape[0]
+    distance = np.full(b * a, np.inf)
+    reached = np.zeros(b * a, dtype=np.bool_)
+    for i in range(b):
+        for k in range(a):
+            j = i * a + k
+            vx, vy = actions[k, 0], actions[k, 1]
+            best = np.inf
+            for h in range(n):
+                px = human_position[i, h, 0] - position[i, 0]
+                py = human_position[i, h, 1] - position[i, 1]
+                rvx = human_velocity[i, h, 0] - vx
+                rvy = human_velocity[i, h, 1] - vy
+                sx = (px + rvx * dt) - px
+                sy = (py + rvy * dt) - py
+                length2 = sx * sx + sy * sy
+                s = -(px * sx + py * sy) / length2 if length2 > 0 else 0.0
+                s = min(max(s, 0.0), 1.0)
+                cx, cy = px + s * sx, py + s * sy
+                d = np.sqrt(cx * cx + cy * cy) - human_radius[i, h] - radius[i]
+                best = min(best, d)
+            distance[j] = best
+            ex = position[i, 0] + vx * dt - goal[i, 0]
+            ey = position[i, 1] + vy * dt - goal[i, 1]
+            reached[j] = np.sqrt(ex * ex + ey * ey) < radius[i]
+    return distance, reached
 
 
 def epsilon_greedy(greedy: int, epsilon: float, n_actions: int, rng: np.random.Generator) -> int:

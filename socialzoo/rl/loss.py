@@ -24,6 +24,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import nn
 from torchrl.objectives import LossModule
 
+from socialzoo.rl.fused import fused_loss_grad
 from socialzoo.rl.memory import TARGET_MODES
 
 
@@ -48,6 +49,7 @@ class ValueLoss(LossModule):
             p.requires_grad_(False)
         self.discount = float(discount)
         self.targets = targets
+        self._fused = fused_loss_grad(value_network)
 
     def update_target(self) -> None:
         """Hard update: target network <- value network."""
@@ -76,6 +78,19 @@ class ValueLoss(LossModule):
     def value_loss(self, state: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """MSE between V(state) and ``target`` (the hot path: plain tensors)."""
         return F.mse_loss(self.value_network(state), target)
+
+    def loss_and_grad(self, state: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """The value loss, with its gradient accumulated into the parameters' ``.grad``.
+
+        The same as ``value_loss(state, target).backward()`` (to float32 round-off), by
+        the hand-written pass of :mod:`socialzoo.rl.fused` where it covers the network.
+        Returns the detached loss.
+        """
+        if self._fused is not None and state.dim() == 3:
+            return self._fused(state, target)
+        loss = self.value_loss(state, target)
+        loss.backward()
+        return loss.detach()
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         if self.targets == "at_insert":

@@ -430,10 +430,8 @@ class Trainer:
                 losses = []
                 for batch in self.memory.epoch(il.batch_size):
                     opt.zero_grad()
-                    loss = self.loss.value_loss(batch["state"], batch["value"])
-                    loss.backward()
+                    losses.append(self.loss.loss_and_grad(batch["state"], batch["value"]))
                     opt.step()
-                    losses.append(loss.detach())
                 mean = float(torch.stack(losses).mean())
                 rows.append({"epoch": epoch, "loss": mean})
                 if bar is not None:
@@ -459,19 +457,15 @@ class Trainer:
             values = data["value"]
             for i in range(t.batches_per_episode):
                 opt.zero_grad()
-                loss = loss_fn.value_loss(states[i], values[i])
-                loss.backward()
+                total += loss_fn.loss_and_grad(states[i], values[i])
                 opt.step()
-                total += loss.detach()
         else:
             reward, nxt, terminal = data["reward"], data["next_state"], data["terminal"]
             for i in range(t.batches_per_episode):
                 target = loss_fn.batch_targets(reward[i], nxt[i], terminal[i])
                 opt.zero_grad()
-                loss = loss_fn.value_loss(states[i], target)
-                loss.backward()
+                total += loss_fn.loss_and_grad(states[i], target)
                 opt.step()
-                total += loss.detach()
         return float(total) / t.batches_per_episode
 
     def _bar(self, total: int, desc: str, initial: int):
