@@ -4,9 +4,10 @@ For each policy (CADRL with 1 human, SARL with 5; HS scenario, HSFM humans, the 
 substep 0.0125 s, the robot invisible), after a warm-up:
 
 * **updates**: optimizer batches per second of the learner's hot loop (batch 100 drawn
-  from a memory of real demonstration states, value loss, backward, momentum SGD), and
-  for comparison a textbook PyTorch loop (the literal SARL forward, ``torch.optim.SGD``,
-  one memory sample per batch: column "plain");
+  from a memory of real demonstration states, value loss and its gradient — hand-written
+  for SARL, :mod:`socialzoo.rl.fused` —, momentum SGD, denormals flushed), and for
+  comparison a textbook PyTorch loop (the literal SARL forward, autograd,
+  ``torch.optim.SGD``, one memory sample per batch: column "plain");
 * **collection**: training episodes per second of the look-ahead collector at ε = 0.1 (the
   greedy-heavy end of the schedule, the costliest), split into simulation (env steps and
   the model's one-step human prediction), action selection (rewards, joint states, the
@@ -28,6 +29,7 @@ Prints a table and writes ``benchmarks/results/train_speed.json`` (atomically).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -42,6 +44,7 @@ from socialzoo.envs import EnvConfig
 from socialzoo.io import atomic_write_text
 from socialzoo.rl.checkpoint import build_network
 from socialzoo.rl.episodes import discounted_returns, exploration_rng, run_demonstrations
+from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.lookahead import HumanPredictor, LookaheadActor, LookaheadPlanner
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
@@ -89,12 +92,13 @@ def bench_updates(policy: str, demos, n_updates: int, plain: bool = False) -> fl
                 loss.loss_and_grad(states[i], values[i])
                 opt.step()
 
-    run(30)
     best = float("inf")
-    for _ in range(3):
-        start = time.perf_counter()
-        run(n_updates)
-        best = min(best, (time.perf_counter() - start) / n_updates)
+    with flush_denormals() if not plain else contextlib.nullcontext():
+        run(30)
+        for _ in range(3):
+            start = time.perf_counter()
+            run(n_updates)
+            best = min(best, (time.perf_counter() - start) / n_updates)
     return best
 
 

@@ -92,3 +92,15 @@ def test_no_grad_forward_equals_reference(dims):
     assert torch.allclose(w_fast, w_ref, atol=1e-6)
     with torch.inference_mode():
         assert torch.allclose(net(states), ref, atol=1e-5)
+
+
+def test_flush_denormals_is_scoped_and_nestable():
+    from socialzoo.rl.fused import flush_denormals
+
+    tiny = torch.tensor([1e-39], dtype=torch.float32)  # a float32 denormal
+    assert tiny.item() != 0.0
+    with flush_denormals():
+        with flush_denormals():
+            assert (tiny * 1.0).item() == 0.0
+        assert (tiny * 1.0).item() == 0.0  # still inside the outer block
+    assert (tiny * 1.0).item() != 0.0

@@ -49,6 +49,7 @@ from socialzoo.policies.joint_state import (
     lookahead_joint_states,
     rotated_joint_state,
 )
+from socialzoo.rl.fused import flush_denormals
 from socialzoo.sim import CrowdState, RobotState, make_model
 
 PREDICTORS = ("model", "constant_velocity")
@@ -197,7 +198,7 @@ class LookaheadPlanner:
         humans = np.asarray(humans, dtype=np.float64)
         rewards = self.rewards(robot, humans)
         states = self.next_joint_states(robot, next_position, next_velocity, humans[..., _HR])
-        with torch.inference_mode():
+        with torch.inference_mode(), flush_denormals():
             values = self.network(states)[..., 0].double().numpy()
         total = rewards + self.discount * values
         return LookaheadResult(total, rewards, np.argmax(total, axis=1))

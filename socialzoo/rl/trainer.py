@@ -50,6 +50,7 @@ from socialzoo.io import atomic_write_text
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.collector import CollectorSpec, InlineCollector, ProcessCollector, flat_weights
 from socialzoo.rl.episodes import EpisodeData, discounted_returns, episode_seed
+from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
@@ -428,10 +429,11 @@ class Trainer:
             bar = self._bar(il.epochs, "IL epochs", 0)
             for epoch in range(il.epochs):
                 losses = []
-                for batch in self.memory.epoch(il.batch_size):
-                    opt.zero_grad()
-                    losses.append(self.loss.loss_and_grad(batch["state"], batch["value"]))
-                    opt.step()
+                with flush_denormals():
+                    for batch in self.memory.epoch(il.batch_size):
+                        opt.zero_grad()
+                        losses.append(self.loss.loss_and_grad(batch["state"], batch["value"]))
+                        opt.step()
                 mean = float(torch.stack(losses).mean())
                 rows.append({"epoch": epoch, "loss": mean})
                 if bar is not None:
@@ -600,8 +602,9 @@ class Trainer:
                 collector.request_episode(k, self.epsilon(k), flat_weights(self.network))
             ep = collector.episode(k)
             t1 = time.perf_counter()
-            values = self.loss.episode_targets(ep.states, ep.rewards) if ep.enters_memory \
-                else None
+            with flush_denormals():
+                values = self.loss.episode_targets(ep.states, ep.rewards) \
+                    if ep.enters_memory else None
             self._push(ep, values)
             self.inflight = None
             if lag:  # episode k + 1 is collected with the weights from before these updates
@@ -610,7 +613,8 @@ class Trainer:
                 if k + 1 < end:
                     collector.request_episode(k + 1, self.epsilon(k + 1), weights)
             t2 = time.perf_counter()
-            loss = self._updates()
+            with flush_denormals():
+                loss = self._updates()
             t3 = time.perf_counter()
             self.episode = k + 1
             if self.episode % t.target_update_interval == 0:
