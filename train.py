@@ -1,7 +1,9 @@
-"""Train a value-based robot policy (CADRL / SARL) on the reference schedule (Hydra).
+"""Train a robot policy (CADRL, SARL, LSTM-RL) on the reference schedule (Hydra).
 
     python train.py                                          # SARL, HS, HSFM, 10,000 episodes
     python train.py policy=cadrl human_model=sfm scenario=cc
+    python train.py policy=lstm_rl            # actor-critic LSTM-RL (PPO, socialzoo.rl.ac_trainer)
+    python train.py policy=lstm_rl_value      # value-based LSTM-RL (the reference's software)
     python train.py --multirun policy=cadrl,sarl human_model=sfm,hsfm scenario=cc,pt,hs
     python train.py resume=true                              # continue the run in its dir
 
@@ -23,7 +25,16 @@ from omegaconf import DictConfig, OmegaConf
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.io import atomic_write_text
-from socialzoo.rl.trainer import TRAINABLE, ILSettings, RLSettings, Trainer, TrainSettings
+from socialzoo.rl.ac_trainer import ActorCriticTrainer
+from socialzoo.rl.actor_critic import ActorCriticSettings
+from socialzoo.rl.trainer import (
+    ACTOR_CRITIC,
+    TRAINABLE,
+    ILSettings,
+    RLSettings,
+    Trainer,
+    TrainSettings,
+)
 
 log = logging.getLogger(__name__)
 
@@ -42,8 +53,8 @@ def settings_from_config(cfg: DictConfig) -> TrainSettings:
         human_model_params=OmegaConf.to_container(cfg.human_model.params, resolve=True),
         n_humans=cfg.n_humans, **env_options)
     sections = {}
-    for name, cls in (("il", ILSettings), ("train", RLSettings)):
-        options = OmegaConf.to_container(cfg[name], resolve=True)
+    for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
+        options = OmegaConf.to_container(cfg.get(name, {}), resolve=True)
         known = {f for f in cls.__dataclass_fields__}
         unknown = sorted(set(options) - known)
         if unknown:
@@ -52,7 +63,7 @@ def settings_from_config(cfg: DictConfig) -> TrainSettings:
     return TrainSettings(policy=policy,
                          network=OmegaConf.to_container(cfg.policy.network, resolve=True),
                          env=env, seed=int(cfg.seed), il=sections["il"],
-                         train=sections["train"],
+                         train=sections["train"], ac=sections["ac"],
                          final_eval_episodes=int(cfg.final_eval_episodes),
                          max_training_humans=cfg.policy.get("max_training_humans"))
 
@@ -65,8 +76,9 @@ def main(cfg: DictConfig) -> None:
     run_dir.mkdir(parents=True, exist_ok=True)
     resolved = OmegaConf.to_container(cfg, resolve=True)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    trainer = Trainer(settings, run_dir, config=resolved, progress=bool(cfg.progress),
-                      tensorboard=bool(cfg.tensorboard))
+    trainer_cls = ActorCriticTrainer if settings.policy in ACTOR_CRITIC else Trainer
+    trainer = trainer_cls(settings, run_dir, config=resolved, progress=bool(cfg.progress),
+                          tensorboard=bool(cfg.tensorboard))
     summary = trainer.run(resume=bool(cfg.resume))
     final = summary["final_evaluation"]
     log.info("%s: %d episodes; best validation return %s (episode %s); final evaluation "

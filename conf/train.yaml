@@ -1,5 +1,6 @@
-# Train a value-based robot policy (CADRL / SARL) as the reference study: imitation warm
-# start, then 10,000 RL episodes. See socialzoo/rl/trainer.py.
+# Train a robot policy as the reference study: imitation warm start, then 10,000 RL
+# episodes. CADRL / SARL / LSTM-RL value-based: socialzoo/rl/trainer.py; the actor-critic
+# LSTM-RL (policy=lstm_rl): socialzoo/rl/ac_trainer.py.
 #   python train.py                                   # SARL, HS scenario, HSFM humans
 #   python train.py policy=cadrl human_model=sfm scenario=cc seed=1
 #   python train.py il.episodes=20 il.epochs=2 train.episodes=50     # a short run
@@ -47,6 +48,18 @@ train:                 # reinforcement learning
   collector: process   # process (a worker process on the other core) | inline
   policy_lag: 1        # 1: collect episode k+1 while the updates of episode k run; 0: none
   threads: 1           # torch threads of the learner
+ac:                    # actor-critic (policy=lstm_rl only): PPO + GAE, socialzoo.rl.actor_critic
+  episodes_per_batch: 16
+  slots: 16            # episodes stepped together while collecting
+  epochs: 4
+  minibatch_size: 256
+  lr: 0.0003           # Adam
+  gae_lambda: 0.95
+  clip_epsilon: 0.2
+  entropy_coeff: 0.01
+  critic_coeff: 0.5
+  max_grad_norm: 0.5
+  normalize_advantage: true
 final_eval_episodes: 100   # greedy episodes of best.pt in the training env -> summary.json
 progress: true
 tensorboard: true

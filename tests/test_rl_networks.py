@@ -14,6 +14,7 @@ from socialzoo.policies.joint_state import (
     lookahead_joint_states,
     rotated_joint_state,
 )
+from socialzoo.policies.lstm_rl import LSTMRLValueNet
 from socialzoo.policies.sarl import SARLValueNet
 
 
@@ -68,7 +69,7 @@ def test_compiled_lookahead_states_equal_torch():
     assert torch.allclose(fast.double(), ref, atol=1e-5)
 
 
-@pytest.mark.parametrize("net_cls", [CADRLValueNet, SARLValueNet])
+@pytest.mark.parametrize("net_cls", [CADRLValueNet, SARLValueNet, LSTMRLValueNet])
 def test_value_shapes(net_cls):
     torch.manual_seed(0)
     net = net_cls()
@@ -77,7 +78,7 @@ def test_value_shapes(net_cls):
     assert net(torch.randn(4, 1, JOINT_STATE_DIM)).shape == (4, 1)
 
 
-@pytest.mark.parametrize("net_cls", [CADRLValueNet, SARLValueNet])
+@pytest.mark.parametrize("net_cls", [CADRLValueNet, SARLValueNet, LSTMRLValueNet])
 def test_permutation_invariance(net_cls):
     torch.manual_seed(1)
     net = net_cls()

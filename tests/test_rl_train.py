@@ -218,3 +218,16 @@ def test_at_sample_targets_and_cadrl_run(tmp_path):
     obs["robot"][4:8] = (0.0, 5.0, 0.3, 1.0)
     obs["humans"][:, 4] = 0.3
     assert 0 <= int(policy.act(obs)) < 81  # trained with 1 human, acts among 7
+
+
+def test_config_of_the_lstm_rl_policies():
+    ac = _compose("policy=lstm_rl")
+    assert (ac.policy, ac.env.n_humans, ac.ac.epochs, ac.ac.episodes_per_batch) == \
+        ("lstm_rl", 5, 4, 16)
+    assert ac.network == {"lstm_hidden_dim": 50, "mlp_dims": [150, 100, 100], "n_actions": 81}
+    ac.validate()
+    with pytest.raises(ValueError, match="unknown ac option"):
+        _compose("policy=lstm_rl", "+ac.bogus=1")
+    value = _compose("policy=lstm_rl_value")
+    assert value.policy == "lstm_rl_value" and value.env.n_humans == 5
+    value.validate()

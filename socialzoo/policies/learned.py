@@ -1,4 +1,5 @@
-"""Trained value-based robot policies ("cadrl", "sarl") behind the shared interface.
+"""Trained value-based robot policies ("cadrl", "sarl", "lstm_rl_value") behind the shared
+interface.
 
 ``make_policy("sarl", checkpoint="runs/.../checkpoints/best.pt")`` loads a checkpoint
 written by ``train.py`` (see :mod:`socialzoo.rl.checkpoint`) and acts greedily by the
@@ -22,9 +23,10 @@ from socialzoo.envs.config import EnvConfig
 from socialzoo.policies.base import RobotPolicy, register_policy
 from socialzoo.policies.cadrl import CADRLValueNet
 from socialzoo.policies.joint_state import joint_state
+from socialzoo.policies.lstm_rl import LSTMRLValueNet
 from socialzoo.policies.sarl import SARLValueNet
 
-VALUE_NETWORKS = {"cadrl": CADRLValueNet, "sarl": SARLValueNet}
+VALUE_NETWORKS = {"cadrl": CADRLValueNet, "sarl": SARLValueNet, "lstm_rl_value": LSTMRLValueNet}
 
 
 class LearnedValuePolicy(RobotPolicy):
@@ -128,3 +130,11 @@ class SARLPolicy(LearnedValuePolicy):
     def attention_weights(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         """The attention weights [N] of the humans in the current joint state."""
         return self.network.attention_weights(self._joint(observation))[0].numpy()
+
+
+@register_policy("lstm_rl_value")
+class LSTMRLValuePolicy(LearnedValuePolicy):
+    """Value-based LSTM-RL (as the reference's software trained it): LSTM over the humans
+    sorted by decreasing distance, scored by the same look-ahead as CADRL/SARL."""
+
+    network_kind = "lstm_rl_value"

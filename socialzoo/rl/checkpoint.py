@@ -1,4 +1,4 @@
-"""The checkpoint format of socialzoo's value-based policies (format version 1).
+"""The checkpoint format of socialzoo's trained robot policies (format version 1).
 
 A checkpoint is one ``torch.save`` file holding only tensors and plain Python values
 (it loads with ``torch.load(weights_only=True)``)::
@@ -6,10 +6,10 @@ A checkpoint is one ``torch.save`` file holding only tensors and plain Python va
     {
       "format": "socialzoo.value_policy",
       "format_version": 1,
-      "policy": "sarl" | "cadrl",
+      "policy": "cadrl" | "sarl" | "lstm_rl_value" | "lstm_rl",
       "network": {"kind": "sarl", "dims": {...}},        # rebuilds the architecture
       "observation_layout": {...},                       # socialzoo.policies.joint_state
-      "weights": {name: tensor},                         # the value network's state_dict
+      "weights": {name: tensor},                         # the network's state_dict
       "env": {...},                                      # EnvConfig of the training env
       "config": {...},                                   # the resolved train.py config
       "episode": int,                                    # RL episodes done
@@ -20,7 +20,11 @@ A checkpoint is one ``torch.save`` file holding only tensors and plain Python va
 ``training`` (for ``resume=true``) holds the optimizer (momentum buffer, lr) and the
 schedule position, the target network, the replay memory (entries, ring cursor, sampling
 generator), the weights the next in-flight episode is collected with, the best
-validation return so far, the pending validations and the torch RNG state.
+validation return so far, the pending validations and the torch RNG state; for the
+actor-critic ``lstm_rl`` (:mod:`socialzoo.rl.ac_trainer`) it holds the learner's state
+(weights, Adam, minibatch generator, PPO settings), the best validation return, the next
+validation episode and the torch RNG state. (The format name, "socialzoo.value_policy",
+predates the actor-critic and is kept so that older files still load.)
 
 Loading checks the format name and version and the observation layout, and fails with a
 message naming the difference.
@@ -73,13 +77,16 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def build_network(spec: dict[str, Any]) -> torch.nn.Module:
-    """The value network of a checkpoint's ``network`` entry (untrained)."""
+    """The network of a checkpoint's ``network`` entry (untrained): a value network
+    (``cadrl``, ``sarl``, ``lstm_rl_value``) or the actor-critic ``lstm_rl``."""
     from socialzoo.policies.learned import VALUE_NETWORKS
+    from socialzoo.policies.lstm_rl import LSTMRLActorCritic
 
+    networks = {**VALUE_NETWORKS, LSTMRLActorCritic.kind: LSTMRLActorCritic}
     kind = spec.get("kind")
-    if kind not in VALUE_NETWORKS:
-        raise ValueError(f"unknown value network {kind!r}; known: {sorted(VALUE_NETWORKS)}")
-    return VALUE_NETWORKS[kind](**spec.get("dims", {}))
+    if kind not in networks:
+        raise ValueError(f"unknown network {kind!r}; known: {sorted(networks)}")
+    return networks[kind](**spec.get("dims", {}))
 
 
 def network_from_checkpoint(data: dict[str, Any]) -> torch.nn.Module:

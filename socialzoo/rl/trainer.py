@@ -47,6 +47,7 @@ from tensordict import TensorDict
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.io import atomic_write_text
+from socialzoo.rl.actor_critic import ActorCriticSettings
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.collector import CollectorSpec, InlineCollector, ProcessCollector, flat_weights
 from socialzoo.rl.episodes import EpisodeData, discounted_returns, episode_seed
@@ -55,7 +56,9 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 
-TRAINABLE = ("cadrl", "sarl")
+TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
+#: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.
+ACTOR_CRITIC = ("lstm_rl",)
 EPISODE_COLUMNS = ("episode", "outcome", "success", "collision", "timeout", "return", "steps",
                    "time_to_goal", "epsilon", "loss", "memory", "return_ma", "success_ma",
                    "wall_s")
@@ -107,6 +110,7 @@ class TrainSettings:
     seed: int = 0
     il: ILSettings = field(default_factory=ILSettings)
     train: RLSettings = field(default_factory=RLSettings)
+    ac: ActorCriticSettings = field(default_factory=ActorCriticSettings)
     final_eval_episodes: int = 100
     max_training_humans: int | None = None
 
@@ -149,6 +153,8 @@ class TrainSettings:
             raise ValueError("il.episodes and il.epochs must be >= 0, il.batch_size >= 1")
         if not 0 <= t.epsilon_end <= 1 or not 0 <= t.epsilon_start <= 1:
             raise ValueError("epsilon_start and epsilon_end must be in [0, 1]")
+        if self.policy in ACTOR_CRITIC:
+            self.ac.validate()
         build_network(self.network_spec())
 
     def network_spec(self) -> dict:
