@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import platform
 import tempfile
@@ -50,7 +51,8 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 
-POLICIES = {"cadrl": 1, "sarl": 5}
+POLICIES = {"cadrl": 1, "sarl": 5, "lstm_rl_value": 5}  # value-based: the look-ahead trainer
+ACTOR_CRITIC = {"lstm_rl": 5}
 BATCH, BATCHES, RL_EPISODES, IL_EPISODES, IL_EPOCHS, CAPACITY = 100, 100, 10_000, 3000, 50, 100_000
 
 
@@ -144,6 +146,41 @@ def bench_collection(policy: str, n_episodes: int, epsilon: float = 0.1) -> dict
             "other_s": total - simulation - evaluate.seconds, "total_s": total}
 
 
+def bench_actor_critic(policy: str, demos, n_batches: int) -> dict:
+    """The actor-critic learner (``lstm_rl``): imitation batches, then ``n_batches`` PPO
+    iterations of 16 episodes (collection and update timed apart), extrapolated to the
+    reference budget (3,000 IL episodes, 50 IL epochs, 10,000 RL episodes)."""
+    from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
+
+    cfg = train_env(ACTOR_CRITIC[policy])
+    torch.manual_seed(0)
+    learner = ActorCriticLearner(build_network({"kind": policy, "dims": {}}), cfg, seed=0)
+    data = imitation_data(demos, cfg)
+    start = time.perf_counter()
+    learner.imitation(data, epochs=1)
+    il_batch_s = (time.perf_counter() - start) / math.ceil(data.shape[0] / BATCH)
+    transitions_per_episode = data.shape[0] / len(demos)
+    learner.update(learner.collect(range(1000, 1002)))  # warm up
+    collect_s = update_s = 0.0
+    per_batch = learner.settings.episodes_per_batch
+    for b in range(n_batches):
+        start = time.perf_counter()
+        rollout = learner.collect(range(b * per_batch, (b + 1) * per_batch))
+        collect_s += time.perf_counter() - start
+        start = time.perf_counter()
+        learner.update(rollout)
+        update_s += time.perf_counter() - start
+    episodes = n_batches * per_batch
+    il_transitions = min(CAPACITY, IL_EPISODES * transitions_per_episode)  # as the trainer
+    il_s = (IL_EPOCHS * il_transitions / BATCH) * il_batch_s
+    rl_s = RL_EPISODES * (collect_s + update_s) / episodes
+    return {"n_humans": ACTOR_CRITIC[policy], "episodes_per_batch": per_batch,
+            "collect_s_per_episode": collect_s / episodes,
+            "update_s_per_episode": update_s / episodes,
+            "il_ms_per_batch": 1e3 * il_batch_s,
+            "extrapolated_full_run_min": {"il_epochs": il_s / 60, "rl": rl_s / 60}}
+
+
 def bench_slice(policy: str, n_episodes: int) -> float:
     """Measured wall seconds per RL episode of a real Trainer run (process collector)."""
     from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
@@ -165,15 +202,28 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=300, help="timed batches per repeat")
     parser.add_argument("--episodes", type=int, default=6, help="timed collection episodes")
     parser.add_argument("--slice", type=int, default=0, help="also run N real RL episodes")
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES))
+    parser.add_argument("--policies", nargs="+", default=[*POLICIES, *ACTOR_CRITIC])
+    parser.add_argument("--ppo-batches", type=int, default=2,
+                        help="timed PPO iterations (16 episodes each) of lstm_rl")
     parser.add_argument("--out", default=str(Path(__file__).parent / "results/train_speed.json"))
     args = parser.parse_args()
     from socialzoo.sim import set_sim_threads
 
     set_sim_threads(1)  # as the learner and the collector run (see Trainer.run)
     torch.set_num_threads(1)
-    results = {}
+    results, actor_critic = {}, {}
     for policy in args.policies:
+        if policy in ACTOR_CRITIC:
+            cfg = train_env(ACTOR_CRITIC[policy])
+            run_demonstrations(cfg, [1000], seed=0, slots=1)
+            start = time.perf_counter()
+            demos = run_demonstrations(cfg, list(range(64)), seed=0, slots=32)
+            demo_s = (time.perf_counter() - start) / len(demos)
+            row = bench_actor_critic(policy, demos, args.ppo_batches)
+            row["demo_episodes_per_s"] = 1.0 / demo_s
+            row["extrapolated_full_run_min"]["il_collect"] = IL_EPISODES * demo_s / 2 / 60
+            actor_critic[policy] = row
+            continue
         cfg = train_env(POLICIES[policy])
         run_demonstrations(cfg, [1000], seed=0, slots=1)  # compile / warm up
         start = time.perf_counter()
@@ -222,6 +272,13 @@ def main() -> None:
         if "slice" in r:
             print(f"{'':7s} measured slice: {r['slice']['wall_s_per_episode']:.3f} s/episode "
                   f"-> RL part {r['slice']['extrapolated_rl_min']:.1f} min")
+    for policy, r in actor_critic.items():
+        f = r["extrapolated_full_run_min"]
+        print(f"{policy:7s} actor-critic: collect {r['collect_s_per_episode']:.3f} s/ep, PPO "
+              f"update {r['update_s_per_episode']:.3f} s/ep, IL {r['il_ms_per_batch']:.2f} "
+              f"ms/batch -> full run {sum(f.values()):.1f} min (IL collect "
+              f"{f['il_collect']:.1f} + IL epochs {f['il_epochs']:.1f} + RL {f['rl']:.1f})")
+    results.update(actor_critic)
     payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                            "torch": torch.__version__, "torch_threads": 1,
                            "load_average": os.getloadavg()},

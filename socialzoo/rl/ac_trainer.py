@@ -7,7 +7,8 @@ value-based :class:`~socialzoo.rl.trainer.Trainer` (``checkpoints/{il,best,last}
 TensorBoard), and the same schedule knobs where they apply:
 
 1. **Imitation**: ``il.episodes`` demonstrator episodes (half of them in a second
-   process), then ``il.epochs`` epochs of SGD on value MSE + policy cross-entropy.
+   process), then ``il.epochs`` epochs of SGD on value MSE + policy cross-entropy over
+   their last ``train.capacity`` transitions (what the value-based memory would hold).
 2. **RL**: ``train.episodes`` on-policy episodes in batches of ``ac.episodes_per_batch``
    (collected with the current weights, then one PPO update); validation of the greedy
    policy on ``train.val_episodes`` episodes every ``train.val_interval`` episodes (at
@@ -36,9 +37,10 @@ import numpy as np
 import torch
 
 from socialzoo.io import atomic_write_text
-from socialzoo.rl.actor_critic import ActorCriticLearner
+from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
+from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.trainer import (
     RunLog,
     TrainSettings,
@@ -150,8 +152,11 @@ class ActorCriticTrainer:
         t0 = time.perf_counter()
         rows: list[dict] = []
         if demos and il.epochs:
-            history = self.learner.imitation(demos, il.epochs, il.lr, il.momentum,
-                                             il.batch_size)
+            # as the value-based memory: the last ``train.capacity`` transitions
+            data = imitation_data(demos, self.s.env)[-self.s.train.capacity:]
+            with flush_denormals():
+                history = self.learner.imitation(data, il.epochs, il.lr, il.momentum,
+                                                 il.batch_size)
             rows = [{"epoch": k, **h} for k, h in enumerate(history)]
         self.timings["il_train"] += time.perf_counter() - t0
         _write_csv(self.run_dir / "il.csv", ("epoch", "loss_value", "loss_policy"), rows)
@@ -196,7 +201,8 @@ class ActorCriticTrainer:
             t0 = time.perf_counter()
             rollout = self.learner.collect(block)
             t1 = time.perf_counter()
-            losses = self.learner.update(rollout) if rollout.data.shape[0] >= 2 else {}
+            with flush_denormals():
+                losses = self.learner.update(rollout) if rollout.data.shape[0] >= 2 else {}
             t2 = time.perf_counter()
             self.timings["rl_collect"] += t1 - t0
             self.timings["rl_update"] += t2 - t1
