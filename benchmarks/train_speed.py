@@ -43,6 +43,7 @@ from tensordict import TensorDict
 
 from socialzoo.envs import EnvConfig
 from socialzoo.io import atomic_write_text
+from socialzoo.machine import StealMeter
 from socialzoo.rl.checkpoint import build_network
 from socialzoo.rl.episodes import discounted_returns, exploration_rng, run_demonstrations
 from socialzoo.rl.fused import flush_denormals
@@ -211,6 +212,7 @@ def main() -> None:
 
     set_sim_threads(1)  # as the learner and the collector run (see Trainer.run)
     torch.set_num_threads(1)
+    steal = StealMeter()
     results, actor_critic = {}, {}
     for policy in args.policies:
         if policy in ACTOR_CRITIC:
@@ -281,13 +283,17 @@ def main() -> None:
     results.update(actor_critic)
     payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                            "torch": torch.__version__, "torch_threads": 1,
-                           "load_average": os.getloadavg()},
+                           "load_average": os.getloadavg(),
+                           "cpu_steal_fraction": steal.fraction()},
                "settings": {"scenario": "hs", "human_model": "hsfm", "human_dt": 0.0125,
                             "batch": BATCH, "batches_per_episode": BATCHES,
                             "rl_episodes": RL_EPISODES, "il_episodes": IL_EPISODES,
                             "il_epochs": IL_EPOCHS, "capacity": CAPACITY},
                "results": results}
     atomic_write_text(args.out, json.dumps(payload, indent=2))
+    stolen = payload["machine"]["cpu_steal_fraction"]
+    if stolen is not None:
+        print(f"CPU time stolen by the hypervisor during the benchmark: {stolen:.0%}")
     print(f"wrote {args.out}")
 
 

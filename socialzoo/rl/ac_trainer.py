@@ -37,6 +37,7 @@ import numpy as np
 import torch
 
 from socialzoo.io import atomic_write_text
+from socialzoo.machine import StealMeter
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
@@ -262,6 +263,7 @@ class ActorCriticTrainer:
     def _run(self, resume: bool) -> dict:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         t_start = time.perf_counter()
+        steal = StealMeter()
         last = self.ckpt_dir / "last.pt"
         resumed = False
         if resume and last.exists():
@@ -288,6 +290,7 @@ class ActorCriticTrainer:
         finally:
             log.close()
         self.timings["total_this_session"] = time.perf_counter() - t_start
+        self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
         summary = {"policy": self.s.policy, "episodes": self.episode,
                    "best_validation_return": None if self.best_episode is None
                    else self.best_return,

@@ -47,6 +47,7 @@ from tensordict import TensorDict
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.io import atomic_write_text
+from socialzoo.machine import StealMeter
 from socialzoo.rl.actor_critic import ActorCriticSettings
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.collector import CollectorSpec, InlineCollector, ProcessCollector, flat_weights
@@ -522,6 +523,7 @@ class Trainer:
     def _run(self, resume: bool) -> dict:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         t_start = time.perf_counter()
+        steal = StealMeter()
         last = self.ckpt_dir / "last.pt"
         resumed = False
         if resume and last.exists():
@@ -554,6 +556,7 @@ class Trainer:
             log.close()
             collector.close()
         self.timings["total_this_session"] = time.perf_counter() - t_start
+        self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
         summary = {"policy": self.s.policy, "episodes": self.episode,
                    "best_validation_return": None if self.best_episode is None
                    else self.best_return,

@@ -1,0 +1,33 @@
+"""The steal-time meter reads /proc/stat where it exists."""
+
+import sys
+
+import pytest
+
+from socialzoo import machine
+
+
+def test_steal_fraction_is_a_fraction_or_unknown():
+    meter = machine.StealMeter()
+    sum(i * i for i in range(100_000))  # let some ticks pass
+    fraction = meter.fraction()
+    if sys.platform.startswith("linux"):
+        assert fraction is not None and 0.0 <= fraction <= 1.0
+    else:
+        assert fraction is None
+
+
+def test_steal_meter_without_proc_stat(tmp_path, monkeypatch):
+    monkeypatch.setattr(machine, "_STAT", tmp_path / "missing")
+    assert machine.cpu_ticks() is None
+    assert machine.StealMeter().fraction() is None
+
+
+def test_cpu_ticks_parses_the_first_line(tmp_path, monkeypatch):
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  10 2 3 40 5 1 1 8 0 0\ncpu0 1 1 1 1 1 1 1 1 0 0\n")
+    monkeypatch.setattr(machine, "_STAT", stat)
+    assert machine.cpu_ticks() == {"busy": 17, "idle": 45, "steal": 8}
+    meter = machine.StealMeter()
+    stat.write_text("cpu  20 2 3 50 5 1 1 28 0 0\n")
+    assert meter.fraction() == pytest.approx(20 / 40)
