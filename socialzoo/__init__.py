@@ -18,6 +18,10 @@ __version__ = "0.1.0"
 
 gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv")
 
+from socialzoo.resolvers import register_resolvers as _register_resolvers  # noqa: E402
+
+_register_resolvers()  # the configs' ${sz.scaled:...}, ${sz.jobs:...} (socialzoo/resolvers.py)
+
 
 def parallel_env(**options: Any):
     """The PettingZoo ParallelEnv; options are the fields of :class:`socialzoo.envs.EnvConfig`."""

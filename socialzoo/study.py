@@ -1,0 +1,932 @@
+"""The reference study as Hydra sweeps: planning, resumable running and the report.
+
+    python -m socialzoo.study plan study_test [scale=0.1]       # every setting and its state
+    python -m socialzoo.study run study_train scale=0.1         # train, completed runs skipped
+    python -m socialzoo.study run study_test scale=0.1          # every test block
+    python -m socialzoo.study report results/study/scale0.1 [runs/study/scale0.1/train]
+
+The study is defined by the experiment configs ``conf/experiment/study_*.yaml``: each is one
+Hydra multirun (``train.py -m +experiment=study_train``, ``evaluate.py -m
++experiment=study_test_main``, ...) whose ``hydra.sweeper.params`` span one Cartesian block
+of the study; ``study_test.yaml`` holds the test protocol shared by the test blocks and
+lists them (``study.blocks``). ``run`` expands an experiment (with any overrides, sweeps
+included) into its jobs exactly as Hydra's basic sweeper does, skips the jobs whose run
+directory is complete, and launches the rest as ``train.py -m`` / ``evaluate.py -m``
+multiruns (the fewest Cartesian sub-blocks that cover them) through the configured launcher
+(local joblib by default, ``hydra/launcher=study_slurm`` or ``study_ray``). A partial run
+resumes inside the job: evaluate.py runs only the missing trials, train.py continues from
+``last.pt`` (the experiments set ``resume=true``). Test jobs whose checkpoint does not exist
+yet are left out, so the tests of a partly trained study run what is there.
+
+``report`` reads every evaluate run below the given directories (``summary.json``,
+``config.yaml`` and ``episodes.csv``) into ``study_table.csv`` (one row per setting: the
+setting, its training setting, mean / 95 % CI / count of every metric) and draws the study's
+figures into ``figures/`` from the episodes (averaged as the study averages: success-only
+metrics over the successful episodes); train runs found there go into ``training_table.csv``
+and training-curve figures. A figure without data is skipped with a logged note.
+
+The configs' ``${sz.scaled:N,${scale}}`` (the ``scale`` knob) and ``${sz.jobs:K}`` come from
+:mod:`socialzoo.resolvers`, registered on ``import socialzoo``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import functools
+import io
+import json
+import logging
+import math
+import os
+import subprocess
+import sys
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+log = logging.getLogger(__name__)
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF_DIR = ROOT / "conf"
+EXPERIMENT_DIR = CONF_DIR / "experiment"
+#: The experiment that stands for the test blocks it lists in ``study.blocks``.
+TEST_INDEX = "study_test"
+#: The study's baselines (untrained robot policies).
+BASELINES = ("bp", "ssp", "orca")
+#: Names in figure legends.
+LABELS = {"cadrl": "CADRL", "lstm_rl": "LSTM-RL", "lstm_rl_value": "LSTM-RL (value)",
+          "sarl": "SARL", "bp": "BP", "ssp": "SSP", "orca": "ORCA", "sfm": "SFM",
+          "hsfm": "HSFM", "hsfm_original": "HSFM (original)", "cc": "CC", "pt": "PT",
+          "hs": "HS", "pet": "PeT", "rc": "RC", "cn": "CN", "ccso": "CCSO"}
+
+
+# --------------------------------------------------------------------------- experiments
+
+def experiment_names() -> list[str]:
+    """The study's experiments (``conf/experiment/study_*.yaml``)."""
+    return sorted(p.stem for p in EXPERIMENT_DIR.glob("study_*.yaml"))
+
+
+def primary_config(experiment: str) -> str:
+    """The primary config an experiment extends: ``train`` or ``evaluate``."""
+    names = experiment_names()
+    if experiment not in names:
+        raise ValueError(f"unknown experiment {experiment!r}; the study's experiments: {names}")
+    return "train" if experiment.startswith("study_train") else "evaluate"
+
+
+def script(experiment: str) -> Path:
+    """The Hydra app an experiment runs with (``train.py`` / ``evaluate.py``)."""
+    return ROOT / f"{primary_config(experiment)}.py"
+
+
+def blocks(experiment: str, overrides: Sequence[str] = ()) -> list[str]:
+    """The sweeps an experiment stands for: ``study.blocks`` of an index (study_test), or
+    the experiment itself."""
+    cfg = _compose(primary_config(experiment), [f"+experiment={experiment}",
+                                                *_plain_overrides(overrides)])
+    listed = OmegaConf.select(cfg, "study.blocks", default=None)
+    if not listed or experiment != TEST_INDEX:  # the blocks inherit the list
+        return [experiment]
+    unknown = [b for b in listed if b not in experiment_names()]
+    if unknown:
+        raise ValueError(f"study.blocks names unknown experiments {unknown}")
+    return list(listed)
+
+
+def _parser():
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    return OverridesParser.create()
+
+
+def _plain_overrides(overrides: Sequence[str]) -> list[str]:
+    """The overrides that are not sweeps (what ``compose`` accepts)."""
+    parsed = _parser().parse_overrides(list(overrides))
+    return [o.input_line for o in parsed if not o.is_sweep_override()]
+
+
+@contextlib.contextmanager
+def _hydra() -> Iterator[None]:
+    """Hydra initialised on ``conf/`` (once: nested uses share it)."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        yield
+        return
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        yield
+
+
+def _compose(config_name: str, overrides: Sequence[str]) -> DictConfig:
+    """The composed config with ``hydra`` (cached: callers must not modify it)."""
+    return _compose_cached(config_name, tuple(overrides))
+
+
+@functools.lru_cache(maxsize=256)
+def _compose_cached(config_name: str, overrides: tuple[str, ...]) -> DictConfig:
+    from hydra import compose
+
+    with _hydra():
+        return compose(config_name=config_name, overrides=list(overrides),
+                       return_hydra_config=True)
+
+
+def expand(experiment: str, overrides: Sequence[str] = ()) -> list[list[str]]:
+    """The jobs of one experiment's multirun: one override list per job, in the order and
+    form Hydra's basic sweeper gives them (``hydra.sweeper.params``, then the overrides)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    head = [f"+experiment={experiment}", *overrides]
+    cfg = _compose(primary_config(experiment), [head[0], *_plain_overrides(overrides)])
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params) or {}
+    lines = [f"{k}={v}" for k, v in params.items()] + head
+    return BasicSweeper.split_arguments(_parser().parse_overrides(lines), None)[0]
+
+
+class SpawnableJobs(Callback):
+    """Hydra callback (the study's experiments set it): lets a job start processes with the
+    "spawn" method when it runs in a joblib (loky) worker.
+
+    A loky worker's default start method is "loky", which a spawned child inherits as its
+    own and cannot find ("cannot find context for 'loky'"): train.py's collector process
+    and evaluate.py's worker pool would die. Outside loky workers nothing changes.
+    """
+
+    def on_job_start(self, config: Any = None, **kwargs: Any) -> None:
+        import multiprocessing
+
+        if multiprocessing.get_start_method(allow_none=True) == "loky":
+            multiprocessing.set_start_method("spawn", force=True)
+
+
+# --------------------------------------------------------------------------- planning
+
+@dataclass(frozen=True)
+class Job:
+    """One job of a study sweep and the state of its run directory.
+
+    ``status``: ``done`` (complete), ``partial`` (resumable), ``todo`` (not started),
+    ``no_checkpoint`` (a test of a policy not trained yet) or ``stale`` (a test whose
+    checkpoint is newer than its episodes: not resumed, which would mix two policies; delete
+    the run directory to test the new one). ``done`` / ``total``: episodes (train) or trials
+    (test) finished and wanted.
+    """
+
+    experiment: str
+    overrides: tuple[str, ...]
+    run_dir: Path
+    status: str
+    done: int
+    total: int
+    checkpoint: str | None = None
+
+
+def _is_group(key: str) -> bool:
+    return "/" in key or (CONF_DIR / key).is_dir()
+
+
+def job_configs(experiment: str, jobs: Sequence[Sequence[str]]) -> list[DictConfig]:
+    """The config of each job, enough to resolve its run directory and state: the composed
+    config without ``hydra`` except ``hydra.sweep``. Jobs that differ only in value
+    overrides share one composition (Hydra's own override semantics are then applied to a
+    copy; overrides of other ``hydra.*`` keys are left out), which makes planning 810 jobs
+    take seconds instead of minutes."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+
+    parser = _parser()
+    primary = primary_config(experiment)
+    cache: dict[tuple[str, ...], dict] = {}
+    configs: list[DictConfig] = []
+    for job in jobs:
+        parsed = parser.parse_overrides(list(job))
+        groups = tuple(o.input_line for o in parsed if _is_group(o.key_or_group))
+        values = [o for o in parsed if not _is_group(o.key_or_group)
+                  and (not o.key_or_group.startswith("hydra.")
+                       or o.key_or_group.startswith("hydra.sweep."))]
+        if groups not in cache:
+            full = _compose(primary, list(groups))
+            slim = OmegaConf.to_container(full, resolve=False)
+            slim["hydra"] = {"sweep": slim["hydra"]["sweep"]}
+            cache[groups] = slim
+        cfg = OmegaConf.create(cache[groups])  # a copy
+        ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+        configs.append(cfg)
+    return configs
+
+
+def run_dir_of(cfg: DictConfig) -> Path:
+    """A multirun job's output directory: ``hydra.sweep.dir / hydra.sweep.subdir``."""
+    return Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _csv_rows(path: Path) -> int:
+    try:
+        with path.open() as handle:
+            return max(0, sum(1 for _ in handle) - 1)
+    except OSError:
+        return 0
+
+
+def job_state(primary: str, cfg: DictConfig, run_dir: Path) -> tuple[str, int, int, str | None]:
+    """(status, done, total, checkpoint) of a job from its run directory."""
+    if primary == "train":
+        total = int(cfg.train.episodes)
+        summary = _read_json(run_dir / "summary.json")
+        if summary and summary.get("episodes", -1) >= total \
+                and (run_dir / "checkpoints" / "best.pt").exists():
+            return "done", int(summary["episodes"]), total, None
+        done = _csv_rows(run_dir / "episodes.csv")
+        started = (run_dir / "checkpoints" / "last.pt").exists()
+        return ("partial" if started else "todo"), done, total, None
+    total = int(cfg.trials)
+    checkpoint = None if cfg.checkpoint is None else str(cfg.checkpoint)
+    episodes = run_dir / "episodes.csv"
+    if checkpoint is not None and episodes.exists() and Path(checkpoint).exists() \
+            and Path(checkpoint).stat().st_mtime > episodes.stat().st_mtime:
+        return "stale", _csv_rows(episodes), total, checkpoint
+    summary = _read_json(run_dir / "summary.json")
+    if summary and summary.get("episodes", -1) >= total:
+        return "done", int(summary["episodes"]), total, checkpoint
+    if checkpoint is not None and not Path(checkpoint).exists():
+        return "no_checkpoint", 0, total, checkpoint
+    done = min(total, _csv_rows(episodes))
+    return ("partial" if done else "todo"), done, total, checkpoint
+
+
+@contextlib.contextmanager
+def _cached_interpolation_parses() -> Iterator[None]:
+    """Parse each interpolation string once while many near-identical job configs resolve
+    (OmegaConf re-parses every string on every access, the bulk of planning time)."""
+    import omegaconf.base
+
+    original = omegaconf.base.parse
+    omegaconf.base.parse = functools.lru_cache(maxsize=4096)(original)
+    try:
+        yield
+    finally:
+        omegaconf.base.parse = original
+
+
+def plan(experiment: str, overrides: Sequence[str] = ()) -> list[Job]:
+    """Every job of an experiment (all blocks of ``study_test``) with its state."""
+    out = []
+    with _hydra():
+        names = blocks(experiment, overrides)
+    for block in names:
+        primary = primary_config(block)
+        with _hydra():
+            jobs = expand(block, overrides)
+        with _hydra(), _cached_interpolation_parses():
+            for job, cfg in zip(jobs, job_configs(block, jobs), strict=True):
+                run_dir = run_dir_of(cfg)
+                status, done, total, checkpoint = job_state(primary, cfg, run_dir)
+                out.append(Job(block, tuple(job), run_dir, status, done, total,
+                               None if checkpoint is None else str(checkpoint)))
+    return out
+
+
+def cover(jobs: Sequence[Sequence[str]]) -> list[list[str]]:
+    """The fewest-ish Cartesian blocks that cover exactly the given jobs (each a list of
+    ``key=value`` overrides over the same keys, as :func:`expand` gives them); each block
+    is one multirun's overrides (``key=v1,v2``)."""
+    if not jobs:
+        return []
+    keys = [line.split("=", 1)[0] for line in jobs[0]]
+    boxes: list[list[list[str]]] = []
+    for job in jobs:
+        parts = [line.split("=", 1) for line in job]
+        if [k for k, _ in parts] != keys:
+            raise ValueError(f"jobs over different keys: {keys} and {[k for k, _ in parts]}")
+        boxes.append([[v] for _, v in parts])
+    for axis in reversed(range(len(keys))):  # merge boxes equal but for one axis
+        merged: dict[tuple, list[list[str]]] = {}
+        for box in boxes:
+            rest = tuple(tuple(v) for i, v in enumerate(box) if i != axis)
+            if rest in merged:
+                merged[rest][axis] += [v for v in box[axis] if v not in merged[rest][axis]]
+            else:
+                merged[rest] = [list(v) for v in box]
+        boxes = list(merged.values())
+    return [[f"{k}={','.join(v)}" for k, v in zip(keys, box, strict=True)] for box in boxes]
+
+
+def _block_commands(block: str, jobs: Sequence[Job]) -> list[list[str]]:
+    counts: dict[str, int] = defaultdict(int)
+    for job in jobs:
+        counts[job.status] += 1
+    log.info("%s: %d jobs (%s)", block, len(jobs),
+             ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    for job in jobs:
+        if job.status == "no_checkpoint":
+            log.warning("%s: skipping %s: checkpoint %s does not exist (train it first)",
+                        block, job.run_dir, job.checkpoint)
+        elif job.status == "stale":
+            log.warning("%s: skipping %s: its checkpoint %s is newer than its episodes; "
+                        "delete the directory to test the new checkpoint", block,
+                        job.run_dir, job.checkpoint)
+    todo = [list(j.overrides) for j in jobs if j.status in ("todo", "partial")]
+    return [[sys.executable, str(script(block)), "-m", *box] for box in cover(todo)]
+
+
+def run(experiment: str, overrides: Sequence[str] = (), dry_run: bool = False,
+        keep_going: bool = False) -> list[list[str]]:
+    """Run an experiment (every block of ``study_test``), skipping completed jobs; returns
+    the commands run (or, with ``dry_run``, that would run). Blocks are planned one at a
+    time, so a setting shared by two blocks runs once."""
+    executed = []
+    failures = []
+    for block in blocks(experiment, overrides):
+        for cmd in _block_commands(block, plan(block, overrides)):
+            executed.append(cmd)
+            if dry_run:
+                continue
+            log.info("%s", " ".join(cmd[1:]))
+            result = subprocess.run(cmd, check=False)
+            if result.returncode != 0:
+                message = f"{block}: {' '.join(cmd[1:])} exited with {result.returncode}"
+                if not keep_going:
+                    raise RuntimeError(message)
+                log.error("%s", message)
+                failures.append(message)
+    if failures:
+        raise RuntimeError(f"{len(failures)} multirun(s) failed:\n" + "\n".join(failures))
+    return executed
+
+
+# --------------------------------------------------------------------------- report
+
+#: Setting columns of ``study_table.csv`` (then mean, ci95 and count of every metric).
+TABLE_COLUMNS = ("run_dir", "policy", "train_run", "train_scenario", "train_human_model",
+                 "scenario", "human_model", "n_humans", "noise", "robot_visible", "trials",
+                 "episodes", "complete", "scale", "checkpoint")
+TRAINING_COLUMNS = ("run_dir", "policy", "scenario", "human_model", "n_humans", "seed",
+                    "scale", "episodes", "il_episodes", "best_validation_return",
+                    "best_episode", "final_episodes", "final_success", "final_collision",
+                    "final_timeout", "final_return", "wall_s")
+
+
+@dataclass
+class Report:
+    """What :func:`report` wrote: the tables, the figures and the notes on skipped ones."""
+
+    table: Path
+    rows: list[dict[str, Any]]
+    figures: list[Path] = field(default_factory=list)
+    training_table: Path | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+def _first_row(path: Path) -> dict[str, str]:
+    try:
+        with path.open(newline="") as handle:
+            return next(csv.DictReader(handle), {}) or {}
+    except OSError:
+        return {}
+
+
+def _load_yaml(path: Path) -> dict:
+    try:
+        return OmegaConf.to_container(OmegaConf.load(path)) or {}
+    except Exception:  # missing or malformed: the run is reported without its config
+        return {}
+
+
+def collect(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict]]:
+    """(evaluate rows, train rows): one row per run directory below ``runs_dirs``.
+
+    An evaluate run is a directory with a ``summary.json`` holding a ``setting``; a train
+    run one whose ``summary.json`` holds a ``final_evaluation``. The same setting found
+    twice keeps the run with more episodes.
+    """
+    from socialzoo.metrics import METRIC_NAMES
+
+    tests: dict[tuple, dict] = {}
+    trains = []
+    for base in runs_dirs:
+        base = Path(base)
+        if not base.is_dir():
+            raise FileNotFoundError(f"runs directory {base} does not exist")
+        for path in sorted(base.rglob("summary.json")):
+            summary = _read_json(path)
+            if not summary:
+                continue
+            run_dir = path.parent
+            config = _load_yaml(run_dir / "config.yaml")
+            if "setting" in summary:
+                row = _test_row(run_dir, summary, config, METRIC_NAMES)
+                key = tuple(row[k] for k in ("policy", "checkpoint", "scenario",
+                                             "human_model", "n_humans", "noise",
+                                             "robot_visible"))
+                if key in tests and tests[key]["episodes"] >= row["episodes"]:
+                    log.info("%s repeats the setting of %s: kept the latter", run_dir,
+                             tests[key]["run_dir"])
+                    continue
+                tests[key] = row
+            elif "final_evaluation" in summary:
+                trains.append(_train_row(run_dir, summary, config))
+    order = ("policy", "train_scenario", "train_human_model", "scenario", "human_model",
+             "n_humans", "noise", "run_dir")
+    rows = sorted(tests.values(), key=lambda r: tuple(str(r[k]) if k not in
+                                                      ("n_humans", "noise") else r[k]
+                                                      for k in order))
+    return rows, sorted(trains, key=lambda r: r["run_dir"])
+
+
+def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]) -> dict:
+    setting = summary["setting"]
+    first = _first_row(run_dir / "episodes.csv")
+    checkpoint = setting.get("checkpoint") or ""
+    trials = int(setting.get("trials", config.get("trials", 0)) or 0)
+    episodes = int(summary.get("episodes", 0))
+    row = {"run_dir": str(run_dir), "policy": setting["policy"],
+           "train_run": Path(checkpoint).parent.parent.name if checkpoint else "",
+           "train_scenario": first.get("train_scenario", ""),
+           "train_human_model": first.get("train_human_model", ""),
+           "scenario": setting["scenario"], "human_model": setting["human_model"],
+           "n_humans": int(setting["n_humans"]), "noise": float(setting["noise"]),
+           "robot_visible": bool(setting["robot_visible"]), "trials": trials,
+           "episodes": episodes, "complete": episodes >= trials,
+           "scale": config.get("scale", ""), "checkpoint": checkpoint}
+    stats = summary.get("metrics") or {}
+    for name in metrics:
+        entry = stats.get(name) or {}
+        for suffix, key in (("", "mean"), ("_ci95", "ci95"), ("_count", "count")):
+            value = entry.get(key)
+            row[name + suffix] = math.nan if value is None else value
+    return row
+
+
+def _train_row(run_dir: Path, summary: dict, config: dict) -> dict:
+    final = summary.get("final_evaluation") or {}
+    timings = summary.get("timings_s") or {}
+    return {"run_dir": str(run_dir), "policy": summary.get("policy", ""),
+            "scenario": (config.get("scenario") or {}).get("name", ""),
+            "human_model": (config.get("human_model") or {}).get("name", ""),
+            "n_humans": config.get("n_humans", ""), "seed": config.get("seed", ""),
+            "scale": config.get("scale", ""), "episodes": summary.get("episodes", ""),
+            "il_episodes": (config.get("il") or {}).get("episodes", ""),
+            "best_validation_return": summary.get("best_validation_return"),
+            "best_episode": summary.get("best_episode"),
+            "final_episodes": final.get("episodes", 0),
+            **{f"final_{k}": final.get(k) for k in ("success", "collision", "timeout",
+                                                     "return")},
+            # cumulative over resumed sessions (total_this_session is only the last one)
+            "wall_s": sum(v for k, v in timings.items()
+                          if k != "total_this_session" and isinstance(v, int | float))}
+
+
+def _write_table(path: Path, columns: Sequence[str], rows: Iterable[Mapping]) -> None:
+    from socialzoo.io import atomic_write_text
+
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(columns), extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if v is None or (isinstance(v, float) and math.isnan(v))
+                             else v) for k, v in row.items()})
+    atomic_write_text(path, buffer.getvalue())
+
+
+def read_table(path: str | os.PathLike) -> list[dict[str, str]]:
+    """The rows of a ``study_table.csv`` (strings)."""
+    with Path(path).open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+# ----- figures
+
+def _label(name: str) -> str:
+    return LABELS.get(name, name.upper() if len(name) <= 4 else name)
+
+
+def _relabel(rows: Iterable[Mapping], label: Callable[[Mapping], str]) -> list[dict]:
+    """Copies of ``rows`` whose ``policy`` (the curve key of the plots) is ``label(row)``."""
+    return [{**r, "policy": label(r)} for r in rows]
+
+
+def cross_model_ratios(rows: Sequence[Mapping], metrics: Sequence[str]
+                       ) -> dict[str, dict[str, list[tuple[int, float]]]]:
+    """The study's normalised cross-model curves: for each metric and each "X-on-Y" (trained
+    in X, tested in Y != X), ``[(n_humans, mean(X tested in Y) / mean(X tested in X))]``.
+
+    Means follow the study's averaging (success-only metrics over successful episodes); the
+    rows should be one policy family in one test scenario (the study: SARL-HS in CC).
+    """
+    import numpy as np
+
+    from socialzoo.plots import _group, metric_values
+
+    groups = _group(rows, "train_human_model", "human_model", "n_humans")
+    curves: dict[str, dict[str, list[tuple[int, float]]]] = {m: {} for m in metrics}
+    for (train, test, n), group in groups.items():
+        if train == test or (train, train, n) not in groups:
+            continue
+        reference = groups[(train, train, n)]
+        for metric in metrics:
+            num, den = metric_values(group, metric), metric_values(reference, metric)
+            if num.size and den.size and np.mean(den) != 0:
+                curves[metric].setdefault(f"{_label(train)}-on-{_label(test)}", []).append(
+                    (int(n), float(np.mean(num) / np.mean(den))))
+    for by_label in curves.values():
+        for points in by_label.values():
+            points.sort()
+    return {m: c for m, c in curves.items() if c}
+
+
+class _Figures:
+    """Draws the study's figures from episode rows; every figure is written atomically."""
+
+    def __init__(self, episodes: list[dict], out: Path, pdf: bool) -> None:
+        self.rows = episodes
+        self.out = out
+        self.pdf = pdf
+        self.paths: list[Path] = []
+        self.notes: list[str] = []
+
+    # -- helpers
+    def note(self, name: str, why: str) -> None:
+        message = f"figure {name} skipped: {why}"
+        log.info("%s", message)
+        self.notes.append(message)
+
+    def save(self, fig, name: str) -> None:
+        import matplotlib.pyplot as plt
+
+        from socialzoo.io import atomic_write_bytes
+
+        formats = ("png", "pdf") if self.pdf else ("png",)
+        for fmt in formats:
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=fmt, dpi=110, bbox_inches="tight")
+            path = self.out / f"{name}.{fmt}"
+            atomic_write_bytes(path, buffer.getvalue())
+            self.paths.append(path)
+        plt.close(fig)
+
+    def select(self, *, trained: bool | None = None, policy: Sequence[str] | None = None,
+               scenario: Sequence[str] | None = None, model: Sequence[str] | None = None,
+               train_scenario: Sequence[str] | None = None,
+               train_model: Sequence[str] | None = None, noise: float | None = 0.0,
+               n_humans: int | None = None) -> list[dict]:
+        out = []
+        for r in self.rows:
+            is_trained = bool(r["checkpoint"])
+            if trained is not None and is_trained != trained:
+                continue
+            if not r["robot_visible"]:
+                continue
+            if policy is not None and r["policy"] not in policy:
+                continue
+            if scenario is not None and r["scenario"] not in scenario:
+                continue
+            if model is not None and r["human_model"] not in model:
+                continue
+            if train_scenario is not None and r["train_scenario"] not in train_scenario:
+                continue
+            if train_model is not None and r["train_human_model"] not in train_model:
+                continue
+            if noise is not None and r["noise"] != noise:
+                continue
+            if n_humans is not None and r["n_humans"] != n_humans:
+                continue
+            out.append(r)
+        return out
+
+    def curves(self, name: str, rows: list[dict], x_key: str, x_label: str, title: str,
+               min_x: int = 1) -> None:
+        from socialzoo.plots import _curve_grid
+
+        if not rows:
+            self.note(name, "no runs of this kind")
+            return
+        if len({r[x_key] for r in rows}) < min_x:
+            self.note(name, f"fewer than {min_x} values of {x_key}")
+            return
+        self.save(_curve_grid(rows, x_key, x_label, title), name)
+
+    # -- the study's figures
+    def draw_all(self) -> None:
+        cc_pt = ("cc", "pt")
+        trained = self.select(trained=True, scenario=cc_pt)
+        self.curves("policies_density",
+                    _relabel(trained, lambda r: _label(r["policy"])), "n_humans",
+                    "number of humans", "Trained policies (all training and test settings)")
+        sarl = self.select(trained=True, policy=("sarl",), scenario=cc_pt)
+        self.curves("training_scenarios",
+                    _relabel(sarl, lambda r: f"SARL-{_label(r['train_scenario'])}"),
+                    "n_humans", "number of humans", "SARL by training scenario")
+        sarl_hs = self.select(trained=True, policy=("sarl",), scenario=cc_pt,
+                              train_scenario=("hs",))
+        self.curves("training_models",
+                    _relabel(sarl_hs, lambda r: f"SARL-HS-{_label(r['train_human_model'])}"),
+                    "n_humans", "number of humans", "SARL-HS by training human model")
+        baselines = self.select(trained=False, policy=BASELINES, scenario=cc_pt)
+        both = _relabel(baselines, lambda r: _label(r["policy"])) + \
+            _relabel(sarl, lambda r: "SARL")
+        if baselines:
+            self.curves("baselines_vs_sarl", both, "n_humans", "number of humans",
+                        "Baselines and SARL")
+            self.panels_by_model("baselines_vs_sarl_by_model", both,
+                                 ("success", "average_acceleration"))
+        else:
+            self.note("baselines_vs_sarl", "no baseline runs")
+        for scen in cc_pt:
+            for model in ("orca", "sfm", "hsfm"):
+                setting = self.select(scenario=(scen,), model=(model,))
+                self.curves(f"density_{scen}_{model}",
+                            _relabel(setting, lambda r: _label(r["policy"])), "n_humans",
+                            "number of humans",
+                            f"{_label(scen)} scenario, {_label(model)} humans")
+        cross = [r for r in sarl if r["train_scenario"] in cc_pt]
+        if not any(r["train_scenario"] != r["scenario"] for r in cross):
+            cross = []  # the same-scenario curves alone are no cross-scenario test
+        self.curves("cross_scenario",
+                    _relabel(cross, lambda r: f"{_label(r['train_scenario'])}-on-"
+                                              f"{_label(r['scenario'])}"),
+                    "n_humans", "number of humans", "SARL across scenarios (train-on-test)")
+        for scen in ("pet", "rc", "cn"):
+            unseen = self.select(trained=True, policy=("sarl",), scenario=(scen,),
+                                 model=("hsfm",))
+            self.curves(f"unseen_{scen}",
+                        _relabel(unseen, lambda r: f"SARL-{_label(r['train_scenario'])}"),
+                        "n_humans", "number of humans",
+                        f"Unseen scenario {_label(scen)} (HSFM humans), by training scenario")
+        obstacles = self.select(trained=True, policy=("sarl",), scenario=("cc", "ccso"),
+                                model=("hsfm",), train_scenario=("cc",),
+                                train_model=("hsfm",))
+        if {r["scenario"] for r in obstacles} == {"cc", "ccso"}:
+            self.curves("obstacles", _relabel(obstacles, lambda r: _label(r["scenario"])),
+                        "n_humans", "number of humans",
+                        "SARL-CC-HSFM without (CC) and with (CCSO) static obstacles")
+        else:
+            self.note("obstacles", "needs SARL-CC-HSFM tested in both CC and CCSO")
+        noisy = self.select(trained=True, policy=("sarl",), scenario=cc_pt, model=("hsfm",),
+                            train_scenario=("hs",), noise=None, n_humans=15)
+        self.curves("noise",
+                    _relabel(noisy, lambda r: f"SARL-HS-{_label(r['train_human_model'])}"),
+                    "noise", "noise σ (fraction)",
+                    "SARL-HS with noisy measurements, 15 HSFM humans", min_x=2)
+        self.cross_model("cross_model_normalised",
+                         self.select(trained=True, policy=("sarl",), scenario=("cc",),
+                                     train_scenario=("hs",)))
+        self.cross_model_boxes("cross_model_boxes", sarl_hs)
+
+    def panels_by_model(self, name: str, rows: list[dict], metrics: Sequence[str]) -> None:
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        from socialzoo.plots import FIGURE_METRICS, _group, _mean_ci, metric_values
+
+        models = [m for m in ("orca", "sfm", "hsfm") if any(r["human_model"] == m
+                                                            for r in rows)]
+        if not models:
+            self.note(name, "no runs")
+            return
+        fig, axes = plt.subplots(len(metrics), len(models), squeeze=False,
+                                 figsize=(4.2 * len(models), 3.2 * len(metrics)))
+        for j, model in enumerate(models):
+            for i, metric in enumerate(metrics):
+                ax = axes[i, j]
+                sub = [r for r in rows if r["human_model"] == model]
+                for (label,), group in _group(sub, "policy").items():
+                    by_n = _group(group, "n_humans")
+                    xs = np.array([k[0] for k in by_n], dtype=float)
+                    stats = np.array([_mean_ci(metric_values(v, metric))
+                                      for v in by_n.values()])
+                    ax.plot(xs, stats[:, 0], marker="o", label=label)
+                    ax.fill_between(xs, stats[:, 0] - stats[:, 1], stats[:, 0] + stats[:, 1],
+                                    alpha=0.2)
+                ax.set_title(f"{_label(model)} humans")
+                ax.set_xlabel("number of humans")
+                ax.set_ylabel(FIGURE_METRICS.get(metric, metric))
+                ax.grid(alpha=0.3)
+        axes[0, 0].legend()
+        fig.tight_layout()
+        self.save(fig, name)
+
+    def cross_model(self, name: str, rows: list[dict]) -> None:
+        """Metric of SARL-HS-X tested in model Y over the same policy tested in X (CC)."""
+        import matplotlib.pyplot as plt
+
+        from socialzoo.plots import FIGURE_METRICS
+
+        metrics = ("space_compliance", "average_acceleration")
+        curves = cross_model_ratios(rows, metrics)
+        if not curves:
+            self.note(name, "needs SARL-HS policies tested in CC in their own and another "
+                            "human model")
+            return
+        fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4),
+                                 squeeze=False)
+        for ax, metric in zip(axes[0], metrics, strict=True):
+            for label, points in sorted(curves.get(metric, {}).items()):
+                ax.plot([p[0] for p in points], [p[1] for p in points], marker="o",
+                        label=label)
+            ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+            ax.set_xlabel("number of humans")
+            ax.set_ylabel(f"{FIGURE_METRICS.get(metric, metric)} / same-model")
+            ax.grid(alpha=0.3)
+            if curves.get(metric):
+                ax.legend(fontsize=8)
+        fig.suptitle("SARL-HS tested in another human model (CC), normalised by the same "
+                     "policy tested in its training model")
+        fig.tight_layout()
+        self.save(fig, name)
+
+    def cross_model_boxes(self, name: str, rows: list[dict]) -> None:
+        """Box plots of SARL-HS per testing (top) and per training (bottom) human model."""
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        from socialzoo.plots import metric_values
+
+        metrics = ("path_length", "time_to_goal", "space_compliance", "average_acceleration",
+                   "average_jerk")
+        if not rows:
+            self.note(name, "no SARL-HS runs")
+            return
+        fig, axes = plt.subplots(2, len(metrics), figsize=(3.4 * len(metrics), 6.5))
+        for i, (key, label) in enumerate((("human_model", "testing model"),
+                                          ("train_human_model", "training model"))):
+            models = [m for m in ("orca", "sfm", "hsfm") if any(r[key] == m for r in rows)]
+            for j, metric in enumerate(metrics):
+                data = [metric_values([r for r in rows if r[key] == m], metric)
+                        for m in models]
+                ax = axes[i, j]
+                ax.boxplot([d if d.size else np.array([np.nan]) for d in data],
+                           tick_labels=[_label(m) for m in models], showmeans=True)
+                ax.set_xlabel(label)
+                ax.set_title(metric.replace("_", " "), fontsize=9)
+                ax.grid(alpha=0.3)
+        fig.tight_layout()
+        self.save(fig, name)
+
+    def training_curves(self, trains: list[dict]) -> None:
+        """Moving average of the training return per run, one figure per scenario."""
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        by_scenario: dict[str, list[dict]] = defaultdict(list)
+        for row in trains:
+            by_scenario[str(row["scenario"])].append(row)
+        for scen, runs in sorted(by_scenario.items()):
+            fig, ax = plt.subplots(figsize=(7, 4))
+            drawn = 0
+            for row in runs:
+                returns = _column(Path(row["run_dir"]) / "episodes.csv", "return")
+                if returns.size == 0:
+                    continue
+                window = max(1, min(500, round(0.05 * returns.size)))
+                smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
+                ax.plot(np.arange(window, returns.size + 1), smooth,
+                        label=f"{_label(row['policy'])}-{_label(str(row['human_model']))}")
+                drawn += 1
+            if not drawn:
+                plt.close(fig)
+                self.note(f"training_{scen}", "no training episodes")
+                continue
+            ax.set_xlabel("training episode")
+            ax.set_ylabel("discounted return (moving average, 5 % of the run)")
+            ax.set_title(f"Training in {_label(scen)}")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            self.save(fig, f"training_{scen}")
+
+
+def _column(path: Path, name: str):
+    import numpy as np
+
+    values = []
+    try:
+        with path.open(newline="") as handle:
+            for row in csv.DictReader(handle):
+                try:
+                    values.append(float(row.get(name, "")))
+                except ValueError:
+                    continue
+    except OSError:
+        pass
+    return np.asarray(values, dtype=float)
+
+
+def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
+           out_dir: str | os.PathLike | None = None, pdf: bool = False) -> Report:
+    """Collect every run below ``runs_dirs`` into ``study_table.csv`` and draw the figures.
+
+    Args:
+        runs_dirs: one or more directories searched recursively (evaluate and train runs).
+        out_dir: where the tables and ``figures/`` go (default ``<first dir>/report``).
+        pdf: also write each figure as PDF.
+    """
+    from socialzoo.evaluation import read_episodes
+    from socialzoo.metrics import METRIC_NAMES
+
+    if isinstance(runs_dirs, str | os.PathLike):
+        runs_dirs = [runs_dirs]
+    if not runs_dirs:
+        raise ValueError("report needs at least one runs directory")
+    tests, trains = collect(runs_dirs)
+    if not tests and not trains:
+        raise ValueError(f"no evaluate or train runs (summary.json) below "
+                         f"{[str(d) for d in runs_dirs]}")
+    out = Path(out_dir) if out_dir is not None else Path(runs_dirs[0]) / "report"
+    columns = [*TABLE_COLUMNS] + [f"{m}{s}" for m in METRIC_NAMES
+                                  for s in ("", "_ci95", "_count")]
+    table = out / "study_table.csv"
+    _write_table(table, columns, tests)
+    result = Report(table=table, rows=tests)
+    if trains:
+        result.training_table = out / "training_table.csv"
+        _write_table(result.training_table, TRAINING_COLUMNS, trains)
+    episodes = []
+    for row in tests:
+        for episode in read_episodes(Path(row["run_dir"]) / "episodes.csv"):
+            if episode["trial"] < row["trials"]:
+                episodes.append(episode)
+    figures = _Figures(episodes, out / "figures", pdf)
+    if episodes:
+        figures.draw_all()
+    else:
+        figures.note("all test figures", "no evaluate episodes")
+    if trains:
+        figures.training_curves(trains)
+    result.figures, result.notes = figures.paths, figures.notes
+    log.info("%d test settings, %d train runs -> %s (%d figure files, %d skipped)",
+             len(tests), len(trains), out, len(figures.paths), len(figures.notes))
+    return result
+
+
+# --------------------------------------------------------------------------- CLI
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m socialzoo.study",
+                                     description="The reference study as Hydra sweeps.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_plan = sub.add_parser("plan", help="list an experiment's jobs and their state")
+    p_run = sub.add_parser("run", help="run an experiment, skipping completed jobs")
+    for p in (p_plan, p_run):
+        p.add_argument("experiment", help=f"one of {experiment_names()}")
+        p.add_argument("overrides", nargs="*", help="Hydra overrides (sweeps allowed)")
+    p_run.add_argument("--dry-run", action="store_true", help="print the commands only")
+    p_run.add_argument("--keep-going", action="store_true",
+                       help="run the other multiruns when one fails")
+    p_report = sub.add_parser("report", help="tables and figures from the runs")
+    p_report.add_argument("runs_dirs", nargs="+", help="directories with evaluate/train runs")
+    p_report.add_argument("--out", default=None, help="output dir (default FIRST_DIR/report)")
+    p_report.add_argument("--pdf", action="store_true", help="also write PDF figures")
+    args, extra = parser.parse_known_args(argv)
+    if extra and (args.command == "report" or any(e.startswith("-") for e in extra)):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    if extra:  # overrides after an option: `run --dry-run EXP a=1 --keep-going b=2`
+        args.overrides = [*args.overrides, *extra]
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        if args.command == "plan":
+            jobs = plan(args.experiment, args.overrides)
+            for job in jobs:
+                print(f"{job.status:13s} {job.done:>6d}/{job.total:<6d} {job.run_dir}")
+            counts: dict[str, int] = defaultdict(int)
+            for job in jobs:
+                counts[job.status] += 1
+            print(f"{len(jobs)} jobs: " + ", ".join(f"{n} {s}" for s, n in sorted(
+                counts.items())))
+        elif args.command == "run":
+            cmds = run(args.experiment, args.overrides, dry_run=args.dry_run,
+                       keep_going=args.keep_going)
+            if args.dry_run:
+                for cmd in cmds:
+                    print(" ".join(cmd))
+            elif not cmds:
+                print("nothing to run: every job is complete")
+        else:
+            result = report(args.runs_dirs, args.out, pdf=args.pdf)
+            print(result.table)
+            if result.training_table is not None:
+                print(result.training_table)
+            for path in result.figures:
+                print(path)
+    except (ValueError, FileNotFoundError, RuntimeError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

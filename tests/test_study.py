@@ -1,0 +1,410 @@
+"""The study's sweeps (socialzoo.study, conf/experiment/study_*.yaml, conf/hydra/launcher/):
+config composition of every experiment and launcher, the scale knob, resumable planning,
+and a tiny train -> evaluate -> report run."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import itertools
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hydra.utils import get_class
+from omegaconf import OmegaConf
+
+from socialzoo import study
+from socialzoo.resolvers import parallel_jobs, scaled
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+
+
+def _has(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+JOBLIB = _has("hydra_plugins.hydra_joblib_launcher")
+SUBMITIT = _has("hydra_plugins.hydra_submitit_launcher")
+RAY = _has("hydra_plugins.hydra_ray_launcher")
+#: The experiments launch with joblib by default; without the plugin compose with basic.
+BASE = [] if JOBLIB else ["hydra/launcher=basic"]
+POLICIES = {p.stem for p in (CONF / "policy").glob("*.yaml")}
+TEST_BLOCKS = {"study_test_main": 810, "study_test_baselines": 90, "study_test_unseen": 135,
+               "study_test_obstacles": 10, "study_test_noise": 30,
+               "study_test_cross_model": 45}
+
+
+def _job(jobs, **values):
+    """The one job whose overrides include every key=value given."""
+    want = {f"{k.replace('__', '.')}={v}" for k, v in values.items()}
+    found = [j for j in jobs if want <= set(j)]
+    assert len(found) == 1, (values, found[:3])
+    return found[0]
+
+
+def _config(experiment, job):
+    return study.job_configs(experiment, [job])[0]
+
+
+# ----------------------------------------------------------------------------- composition
+
+def test_experiments_are_known_and_unknown_ones_refused():
+    assert set(study.experiment_names()) == {"study_train", "study_test", *TEST_BLOCKS}
+    assert study.primary_config("study_train") == "train"
+    assert study.primary_config("study_test_noise") == "evaluate"
+    with pytest.raises(ValueError, match="unknown experiment 'study_nope'"):
+        study.expand("study_nope")
+
+
+def test_study_train_is_the_27_settings():
+    jobs = study.expand("study_train", BASE)
+    settings = {tuple(o for o in j if o.split("=")[0] in ("policy", "scenario", "human_model"))
+                for j in jobs}
+    assert len(jobs) == len(settings) == 27
+    assert {o for j in jobs for o in j if o.startswith("policy=")} == \
+        {"policy=cadrl", "policy=lstm_rl", "policy=sarl"}
+    sys.path.insert(0, str(ROOT))
+    try:
+        import train
+    finally:
+        sys.path.remove(str(ROOT))
+    from socialzoo.rl.trainer import TRAINABLE
+
+    for policy in ("cadrl", "lstm_rl", "sarl"):
+        if policy not in POLICIES:  # its config is still being written: nothing to compose
+            continue
+        cfg = _config("study_train", _job(jobs, policy=policy, scenario="hs",
+                                          human_model="sfm"))
+        n = 1 if policy == "cadrl" else 5
+        assert cfg.n_humans == n and cfg.resume is True and cfg.progress is False
+        assert study.run_dir_of(cfg) == Path(f"runs/study/scale1.0/train/{policy}_hs_sfm_n{n}_s0")
+        assert (cfg.il.episodes, cfg.train.episodes, cfg.train.epsilon_decay,
+                cfg.train.val_interval, cfg.train.val_episodes, cfg.final_eval_episodes) == \
+            (3000, 10000, 4000, 1000, 100, 100)
+        if policy in TRAINABLE:  # lstm_rl: once train.py can train it
+            settings = train.settings_from_config(cfg)
+            assert settings.env.n_humans == n and settings.env.scenario == "hs"
+
+
+def test_study_test_blocks_cover_the_protocol():
+    assert study.blocks("study_test", BASE) == ["study_test_main", "study_test_baselines",
+                                                "study_test_unseen", "study_test_obstacles",
+                                                "study_test_noise"]
+    expanded = {name: study.expand(name, BASE) for name in TEST_BLOCKS}
+    assert {name: len(jobs) for name, jobs in expanded.items()} == TEST_BLOCKS
+    main = expanded["study_test_main"]
+    sarl = _config("study_test_main", _job(main, policy="sarl", study__train_setting="hs_sfm",
+                                           scenario="pt", human_model="orca", n_humans=15))
+    assert sarl.checkpoint == "runs/study/scale1.0/train/sarl_hs_sfm_n5_s0/checkpoints/best.pt"
+    assert study.run_dir_of(sarl) == \
+        Path("results/study/scale1.0/sarl_hs_sfm_n5_s0/pt_orca_n15_noise0.0")
+    assert (sarl.trials, sarl.workers, sarl.robot_visible, sarl.seed_offset) == \
+        (100, 1, True, 1000)
+    cadrl = _config("study_test_main", _job(main, policy="cadrl", study__train_setting="cc_orca",
+                                            scenario="cc", human_model="sfm", n_humans=5))
+    assert cadrl.checkpoint.endswith("/cadrl_cc_orca_n1_s0/checkpoints/best.pt")
+    bp = _config("study_test_baselines", _job(expanded["study_test_baselines"], policy="bp",
+                                              scenario="cc", human_model="hsfm", n_humans=25))
+    assert bp.checkpoint is None
+    assert study.run_dir_of(bp) == Path("results/study/scale1.0/bp/cc_hsfm_n25_noise0.0")
+    sys.path.insert(0, str(ROOT))
+    try:
+        import evaluate
+    finally:
+        sys.path.remove(str(ROOT))
+    setting = evaluate.setting_from_config(bp)
+    assert setting.policy == "bp" and setting.env["n_humans"] == 25
+    # a setting shared by two blocks is one directory (run once, resumed by the other)
+    noise0 = _config("study_test_noise", _job(expanded["study_test_noise"],
+                                              study__train_setting="hs_hsfm", scenario="cc",
+                                              noise="0.0"))
+    same = _config("study_test_main", _job(main, policy="sarl", study__train_setting="hs_hsfm",
+                                           scenario="cc", human_model="hsfm", n_humans=15))
+    assert study.run_dir_of(noise0) == study.run_dir_of(same)
+    noisy = _config("study_test_noise", _job(expanded["study_test_noise"],
+                                             study__train_setting="hs_orca", scenario="pt",
+                                             noise="0.3"))
+    assert noisy.noise == 0.3 and noisy.n_humans == 15 and noisy.human_model.name == "hsfm"
+    unseen = {o for j in expanded["study_test_unseen"] for o in j if o.startswith("scenario=")}
+    assert unseen == {"scenario=pet", "scenario=rc", "scenario=cn"}
+    # the fast planner composes exactly what Hydra composes
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        full = compose("evaluate", overrides=list(_job(main, policy="sarl", scenario="pt",
+                                                       study__train_setting="hs_sfm",
+                                                       human_model="orca", n_humans=15)),
+                       return_hydra_config=True)
+        assert study.run_dir_of(full) == study.run_dir_of(sarl)
+        assert full.checkpoint == sarl.checkpoint and full.trials == sarl.trials
+        # the index alone is no sweep: it leaves the run names to its blocks
+        index = compose("evaluate", overrides=["+experiment=study_test", *BASE],
+                        return_hydra_config=True)
+        with pytest.raises(Exception, match="run_name"):
+            str(index.hydra.sweep.subdir)
+
+
+LAUNCHERS = [("study_local", JOBLIB, "hydra-joblib-launcher"),
+             ("study_slurm", SUBMITIT, "hydra-submitit-launcher"),
+             ("study_ray", RAY, "hydra-ray-launcher")]
+
+
+@pytest.mark.parametrize("launcher,installed,package", LAUNCHERS)
+@pytest.mark.parametrize("experiment", ["study_train", "study_test_main"])
+def test_launchers_compose(launcher, installed, package, experiment, monkeypatch):
+    if not installed:
+        pytest.skip(f"{package} is not installed (pip install 'socialzoo[...]')")
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    cfg = study._compose(study.primary_config(experiment),
+                         [f"+experiment={experiment}", f"hydra/launcher={launcher}"])
+    launch = OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
+    cores = 2 if experiment == "study_train" else 1
+    if launcher == "study_local":
+        assert launch["n_jobs"] == parallel_jobs(cores) >= 1
+    elif launcher == "study_slurm":
+        assert launch["cpus_per_task"] == cores and launch["nodes"] == 1
+        assert (launch["timeout_min"], launch["max_num_timeout"]) == \
+            ((1440, 5) if experiment == "study_train" else (240, 0))
+        assert launch["submitit_folder"].startswith(str(cfg.hydra.sweep.dir))
+        tuned = study._compose(study.primary_config(experiment),
+                               [f"+experiment={experiment}", f"hydra/launcher={launcher}",
+                                "hydra.launcher.partition=cpu"])
+        assert tuned.hydra.launcher.partition == "cpu"
+    else:
+        assert launch["ray"]["remote"]["num_cpus"] == cores
+        assert launch["ray"]["init"]["address"] is None
+    assert get_class(launch["_target_"]) is not None  # the plugin's launcher class
+
+
+def test_launcher_plugins_are_optional_extras():
+    text = (ROOT / "pyproject.toml").read_text()
+    for extra in ('study = ["hydra-joblib-launcher', 'slurm = ["hydra-submitit-launcher',
+                  'ray = ["hydra-ray-launcher'):
+        assert extra in text
+
+
+# ----------------------------------------------------------------------------- scale
+
+def test_scale_knob():
+    assert (scaled(3000, 0.1), scaled(10000, 1.0), scaled(100, 0.001), scaled(7, 2)) == \
+        (300, 10000, 1, 14)
+    for bad in (0, -1.0, True, "0.1"):
+        with pytest.raises(ValueError, match="scale must be"):
+            scaled(100, bad)
+    train = study.expand("study_train", [*BASE, "scale=0.1", "policy=sarl", "scenario=cc",
+                                         "human_model=orca"])
+    cfg = _config("study_train", train[0])
+    assert (cfg.il.episodes, cfg.train.episodes, cfg.train.epsilon_decay,
+            cfg.train.val_interval, cfg.train.val_episodes, cfg.final_eval_episodes) == \
+        (300, 1000, 400, 100, 10, 10)
+    # what the scale leaves alone
+    assert (cfg.il.epochs, cfg.train.batches_per_episode, cfg.train.batch_size,
+            cfg.train.capacity, cfg.train.target_update_interval) == (50, 100, 100, 100_000, 50)
+    assert study.run_dir_of(cfg) == Path("runs/study/scale0.1/train/sarl_cc_orca_n5_s0")
+    explicit = _config("study_train", [*train[0], "il.episodes=7"])
+    assert explicit.il.episodes == 7  # an explicit value beats the scale
+    test = study.expand("study_test_baselines", [*BASE, "scale=0.05"])
+    cfg = _config("study_test_baselines", test[0])
+    assert cfg.trials == 5 and str(study.run_dir_of(cfg)).startswith("results/study/scale0.05/")
+    zero = _config("study_test_baselines", [*test[0], "scale=0"])
+    with pytest.raises(Exception, match="scale must be"):
+        _ = zero.trials
+
+
+# ----------------------------------------------------------------------------- planning
+
+def test_cover_is_exact():
+    full = [[f"a={a}", f"b={b}", "+experiment=x"] for a, b in itertools.product("12", "xyz")]
+    assert study.cover(full) == [["a=1,2", "b=x,y,z", "+experiment=x"]]
+    holes = [j for j in full if j[:2] != ["a=2", "b=z"]]
+    blocks = study.cover(holes)
+    covered = {tuple(f"{k}={v}" for k, v in zip(["a", "b", "+experiment"], combo, strict=True))
+               for box in blocks
+               for combo in itertools.product(*[o.split("=", 1)[1].split(",") for o in box])}
+    assert covered == {tuple(j) for j in holes} and len(blocks) == 2
+    assert study.cover([]) == []
+    with pytest.raises(ValueError, match="different keys"):
+        study.cover([["a=1"], ["b=1"]])
+
+
+def test_errors_are_clear(tmp_path, capsys):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        study.report(tmp_path / "missing")
+    with pytest.raises(ValueError, match="no evaluate or train runs"):
+        study.report(tmp_path)
+    assert study.main(["run", "study_nope"]) == 2
+    assert "unknown experiment" in capsys.readouterr().err
+    assert study.main(["report", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- end to end
+
+TINY_TRAIN = ["policy=sarl", "scenario=cc", "human_model=sfm", "policy.training_humans=2",
+              "il.episodes=4", "il.epochs=1", "il.slots=4", "train.episodes=2",
+              "train.batches_per_episode=2", "train.batch_size=16", "train.val_episodes=0",
+              "final_eval_episodes=0", "train.collector=inline", "train.policy_lag=0",
+              "tensorboard=false", "+env.time_limit=20", "hydra/launcher=basic"]
+
+
+def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runs, results, out = tmp_path / "train", tmp_path / "results", tmp_path / "report"
+    # train: one tiny run through the study's sweep; a second call finds it complete
+    train = [*TINY_TRAIN, f"study.train_dir={runs}"]
+    assert len(study.run("study_train", train)) == 1
+    assert (runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt").exists()
+    assert study.run("study_train", train) == []
+    # the baselines, 2 x 2 settings, through the default (joblib) launcher
+    launcher = ["hydra.launcher.n_jobs=1"] if JOBLIB else ["hydra/launcher=basic"]
+    baselines = ["policy=bp,ssp", "scenario=cc", "human_model=sfm", "n_humans=2,4", "trials=2",
+                 f"study.results_dir={results}", *launcher]
+    assert len(study.run("study_test_baselines", baselines)) == 1
+    # the trained policy, 2 densities; pt_sfm is not trained: left out, not failed
+    trained = ["policy=sarl", "study.train_setting=cc_sfm,pt_sfm", "scenario=cc",
+               "human_model=sfm", "n_humans=2,4", "trials=2", "policy.training_humans=2",
+               f"study.train_dir={runs}", f"study.results_dir={results}",
+               "hydra/launcher=basic"]
+    commands = study.run("study_test_main", trained)
+    assert len(commands) == 1 and "study.train_setting=cc_sfm" in commands[0]
+    states = {j.run_dir.parent.name: j.status for j in study.plan("study_test_main", trained)}
+    assert states == {"sarl_cc_sfm_n2_s0": "done", "sarl_pt_sfm_n2_s0": "no_checkpoint"}
+    # an interrupted setting: only it is launched again
+    broken = results / "ssp/cc_sfm_n4_noise0.0"
+    (broken / "summary.json").unlink()
+    lines = (broken / "episodes.csv").read_text().splitlines()
+    (broken / "episodes.csv").write_text("\n".join(lines[:2]) + "\n")
+    jobs = study.plan("study_test_baselines", baselines)
+    assert sorted(j.status for j in jobs) == ["done", "done", "done", "partial"]
+    again = study.run("study_test_baselines", baselines, dry_run=True)
+    assert len(again) == 1
+    assert {"policy=ssp", "n_humans=4"} <= set(again[0])
+    # the report: one row per finished setting, figures that have data, notes for the rest
+    report = study.report([results, runs], out)
+    with report.table.open(newline="") as handle:
+        table = list(csv.DictReader(handle))
+    assert len(table) == 5
+    assert {(r["policy"], r["n_humans"]) for r in table} == \
+        {("bp", "2"), ("bp", "4"), ("ssp", "2"), ("sarl", "2"), ("sarl", "4")}
+    sarl = [r for r in table if r["policy"] == "sarl"]
+    assert all(r["train_scenario"] == "cc" and r["train_human_model"] == "sfm"
+               and r["train_run"] == "sarl_cc_sfm_n2_s0" and r["complete"] == "True"
+               for r in sarl)
+    assert all(0.0 <= float(r["success"]) <= 1.0 and r["success_count"] == "2" for r in table)
+    training = list(csv.DictReader(report.training_table.open(newline="")))
+    assert [(r["policy"], r["episodes"]) for r in training] == [("sarl", "2")]
+    names = {p.name for p in report.figures}
+    assert {"policies_density.png", "baselines_vs_sarl.png", "baselines_vs_sarl_by_model.png",
+            "density_cc_sfm.png", "training_scenarios.png", "training_cc.png"} <= names
+    assert all(p.stat().st_size > 5000 for p in report.figures)
+    assert any("noise" in n for n in report.notes) and any("unseen_rc" in n
+                                                          for n in report.notes)
+    assert not list(out.rglob("*.tmp"))  # written atomically
+    # a retrained policy: its old tests are stale, neither resumed nor counted as done
+    checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
+    later = time.time() + 60
+    os.utime(checkpoint, (later, later))
+    assert {j.status for j in study.plan("study_test_main", trained)} == \
+        {"stale", "no_checkpoint"}
+    assert study.run("study_test_main", trained, dry_run=True) == []
+
+
+SPAWN_IN_LOKY_WORKER = """
+import multiprocessing, time
+import joblib.externals.loky.backend.context  # registers the "loky" start method
+from socialzoo.study import SpawnableJobs
+
+def child_exitcode():
+    process = multiprocessing.get_context("spawn").Process(target=time.sleep, args=(0,))
+    process.start()
+    process.join(120)
+    return process.exitcode
+
+if __name__ == "__main__":
+    multiprocessing.set_start_method("loky", force=True)  # as in a joblib worker
+    before = child_exitcode()
+    SpawnableJobs().on_job_start()
+    print(before, multiprocessing.get_start_method(), child_exitcode())
+"""
+
+
+@pytest.mark.skipif(not JOBLIB, reason="hydra-joblib-launcher is not installed")
+def test_jobs_in_joblib_workers_can_spawn_processes(tmp_path):
+    script = tmp_path / "spawn.py"
+    script.write_text(SPAWN_IN_LOKY_WORKER)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["1", "spawn", "0"]  # dies without the callback, not with it
+    assert "cannot find context for 'loky'" in out.stderr
+
+
+def _synthetic_study() -> list[dict]:
+    """Episode rows of every kind the study's figures use (2 densities, 1 trial each)."""
+    from socialzoo.metrics import METRIC_NAMES
+
+    rows = []
+
+    def add(policy, ts, tm, scenario, model, n, noise=0.0):
+        k = len(rows)
+        row = {"policy": policy, "checkpoint": f"{policy}_{ts}_{tm}/best.pt" if ts else "",
+               "train_scenario": ts, "train_human_model": tm, "scenario": scenario,
+               "human_model": model, "n_humans": n, "noise": noise, "robot_visible": True,
+               "trial": 0, "seed": 1000, "outcome": "success", "steps": 60,
+               **{m: 0.5 + 0.01 * (k % 7) for m in METRIC_NAMES}}
+        rows.append({**row, "success": 1.0, "collision": 0.0, "timeout": 0.0})
+
+    for p, ts, tm, sc, m, n in itertools.product(("cadrl", "lstm_rl", "sarl"),
+                                                 ("cc", "pt", "hs"), ("orca", "sfm", "hsfm"),
+                                                 ("cc", "pt"), ("orca", "sfm", "hsfm"),
+                                                 (5, 25)):
+        add(p, ts, tm, sc, m, n)
+    for ts, tm, sc, n in itertools.product(("cc", "pt", "hs"), ("orca", "sfm", "hsfm"),
+                                           ("pet", "rc", "cn", "ccso"), (5, 25)):
+        add("sarl", ts, tm, sc, "hsfm", n)
+    for tm, sc, noise in itertools.product(("orca", "sfm", "hsfm"), ("cc", "pt"), (0.0, 0.3)):
+        add("sarl", "hs", tm, sc, "hsfm", 15, noise)
+    for b, sc, m, n in itertools.product(study.BASELINES, ("cc", "pt"), ("orca", "sfm", "hsfm"),
+                                         (5, 25)):
+        add(b, "", "", sc, m, n)
+    return rows
+
+
+def test_every_figure_draws_from_a_full_study(tmp_path, monkeypatch):
+    import matplotlib.figure
+    import matplotlib.pyplot as plt
+
+    drawn = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "tight_layout", lambda self, *a, **k: None)
+    monkeypatch.setattr(study._Figures, "save",
+                        lambda self, fig, name: (drawn.append(name), plt.close(fig)))
+    figures = study._Figures(_synthetic_study(), tmp_path, pdf=False)
+    figures.draw_all()
+    assert figures.notes == []
+    assert set(drawn) == {
+        "policies_density", "training_scenarios", "training_models", "baselines_vs_sarl",
+        "baselines_vs_sarl_by_model", "cross_scenario", "unseen_pet", "unseen_rc", "unseen_cn",
+        "obstacles", "noise", "cross_model_normalised", "cross_model_boxes",
+        *(f"density_{s}_{m}" for s in ("cc", "pt") for m in ("orca", "sfm", "hsfm"))}
+
+
+def test_cross_model_curves_are_normalised_by_the_training_model():
+    def row(test, sc, success=1.0, n=5):
+        return {"train_human_model": "orca", "human_model": test, "n_humans": n,
+                "success": success, "space_compliance": sc}
+
+    rows = [row("orca", 0.4), row("orca", 0.6), row("sfm", 0.75),
+            row("sfm", 0.0, success=0.0),  # a failed episode: not in a success-only mean
+            row("hsfm", 0.3), row("hsfm", 0.9, n=10)]  # no ORCA reference at 10 humans
+    curves = study.cross_model_ratios(rows, ["space_compliance"])
+    assert curves == {"space_compliance": {"ORCA-on-SFM": [(5, 1.5)],
+                                           "ORCA-on-HSFM": [(5, pytest.approx(0.6))]}}
+    assert study.cross_model_ratios(rows[:2], ["space_compliance"]) == {}
