@@ -46,12 +46,12 @@ def settings_from_config(cfg: DictConfig) -> TrainSettings:
         raise ValueError(f"policy {policy!r} is not trainable by train.py; trainable "
                          f"policies: {list(TRAINABLE)}")
     env_options = OmegaConf.to_container(cfg.env, resolve=True)
-    env = EnvConfig.from_kwargs(
-        scenario=cfg.scenario.name,
-        scenario_params=OmegaConf.to_container(cfg.scenario.params, resolve=True),
-        human_model=cfg.human_model.name,
-        human_model_params=OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        n_humans=cfg.n_humans, **env_options)
+    env = EnvConfig.from_kwargs(**{  # env options (e.g. a per-human env.human_model) win
+        "scenario": cfg.scenario.name,
+        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
+        "human_model": cfg.human_model.name,
+        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
+        "n_humans": cfg.n_humans, **env_options})
     sections = {}
     for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
         options = OmegaConf.to_container(cfg.get(name, {}), resolve=True)

@@ -12,10 +12,11 @@ B = 64 CC episodes of N = 5, auto-reset through ``step_and_maybe_reset``) per mo
 
 Issue targets: at N = 25 a robot step costs <= 1.3 x its raw substeps; at N = 5 a robot
 step takes <= 100 us; batched B = 64, N = 5: >= 20,000 robot steps/s. Prints a table and
-writes ``benchmarks/results/env_speed.json`` (atomically). ``--profile`` adds a cProfile
-of N = 5 and N = 25 ParallelEnv steps.
+writes ``benchmarks/results/env_speed.json`` (atomically). Every cell is timed ``--repeats``
+times and the best is kept (other load on the machine only ever slows a timing down).
+``--profile`` adds a cProfile of N = 5 and N = 25 ParallelEnv steps.
 
-    python benchmarks/env_speed.py [--seconds 0.5] [--models sfm hsfm] [--profile]
+    python benchmarks/env_speed.py [--seconds 0.5] [--repeats 3] [--models sfm hsfm] [--profile]
 """
 
 from __future__ import annotations
@@ -150,6 +151,8 @@ def profile_steps(model: str, scenario: str, n: int, steps: int = 2000, top: int
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=0.5, help="timing per cell (s)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="timings per cell, the best one is kept")
     parser.add_argument("--models", nargs="*",
                         default=[m for m in MODEL_ORDER if m in MODELS]
                         + sorted(set(MODELS) - set(MODEL_ORDER)))
@@ -166,8 +169,10 @@ def main() -> None:
     for model in args.models:
         for scenario in SCENARIOS:
             for n in SIZES:
-                step_s, episodes = env_step_seconds(model, scenario, n, args.seconds)
-                raw_s = raw_substeps_seconds(model, scenario, n, args.seconds)
+                step_s, episodes = min(env_step_seconds(model, scenario, n, args.seconds)
+                                       for _ in range(args.repeats))
+                raw_s = min(raw_substeps_seconds(model, scenario, n, args.seconds)
+                            for _ in range(args.repeats))
                 ratio = step_s / raw_s
                 target = ""
                 if n == 25:
@@ -187,7 +192,8 @@ def main() -> None:
     print(f"\n{'batched (torchrl)':<15}{'B':>6}{'N':>4}{'robot steps/s':>15}  target")
     batched = []
     for model in args.models:
-        rate = batched_steps_per_second(model, 64, 5, args.seconds)
+        rate = max(batched_steps_per_second(model, 64, 5, args.seconds)
+                   for _ in range(args.repeats))
         ok = "ok" if rate >= BATCHED_TARGET else "MISS"
         batched.append({"model": model, "scenario": "cc", "batch": 64, "n_humans": 5,
                         "robot_steps_per_s": rate, "target": f">={BATCHED_TARGET:,.0f}: {ok}"})
@@ -200,6 +206,7 @@ def main() -> None:
     meta = {
         "machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
         "python": platform.python_version(), "seconds_per_cell": args.seconds,
+        "repeats_per_cell": args.repeats,
         "robot_step": probe.robot_step if probe else None,
         "human_dt": probe.human_dt if probe else None,
         "substeps_per_robot_step": probe.substeps if probe else None,

@@ -14,7 +14,8 @@ trials: 100
 seed_offset: 1000
 noise: 0.0             # Gaussian sigma as a fraction of relative position/velocity
 robot_visible: true    # the study's tests: humans see the robot
-env: {}                # any other socialzoo.envs.EnvConfig option
+env: {}                # any other socialzoo.envs.EnvConfig option; it overrides the groups,
+                       # e.g. per-human models: '+env.human_model=[orca,sfm,hsfm,sfm,orca]'
 workers: 2             # worker processes
 save_episodes: 0       # save the first N trials as GIF + trajectory figure
 progress: true

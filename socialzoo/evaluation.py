@@ -62,7 +62,7 @@ class EvalSetting:
 
         cfg = EnvConfig.from_kwargs(**self.env)
         return {"policy": self.policy, "checkpoint": self.checkpoint or "",
-                "scenario": cfg.scenario, "human_model": cfg.human_model,
+                "scenario": cfg.scenario, "human_model": cfg.human_model_name,
                 "n_humans": cfg.n_humans, "noise": cfg.noise,
                 "robot_visible": cfg.robot_visible}
 
@@ -83,17 +83,27 @@ def build(setting: EvalSetting):
     return env, policy
 
 
-def run_episode(env, policy, seed: int) -> tuple[dict[str, Any], Any]:
-    """Run one episode with ``env.reset(seed=seed)``; returns (metrics row, EpisodeRecord)."""
+def run_episode(env, policy, seed: int,
+                attention: list | None = None) -> tuple[dict[str, Any], Any]:
+    """Run one episode with ``env.reset(seed=seed)``; returns (metrics row, EpisodeRecord).
+
+    ``attention``: a list that receives the policy's attention weights over the humans at
+    every decision and at the end ([N] each), for policies that have them (SARL).
+    """
     obs, _ = env.reset(seed=seed)
     policy.reset(env.config, seed=seed)
+    weights = getattr(policy, "attention_weights", None) if attention is not None else None
     steps = 0
     info: dict[str, Any] = {}
     while env.agents:
+        if weights is not None:
+            attention.append(weights(obs["robot"]))
         action = policy.act(obs["robot"])
         obs, _, _, _, infos = env.step({"robot": action})
         info = infos["robot"]
         steps += 1
+    if weights is not None:
+        attention.append(weights(obs["robot"]))
     row = {"outcome": info["outcome"], "steps": steps, **info["episode"]}
     return row, env.episode_record
 
@@ -109,19 +119,24 @@ def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None
     rows = []
     for trial in trials:
         seed = setting.seed_offset + trial
-        row, record = run_episode(env, policy, seed)
+        save = episode_dir is not None and trial < save_episodes
+        attention: list | None = [] if save else None
+        row, record = run_episode(env, policy, seed, attention)
         rows.append({**prefix, "trial": trial, "seed": seed, **row})
-        if episode_dir is not None and trial < save_episodes:
-            _save_episode(record, env, Path(episode_dir), trial)
+        if save:
+            _save_episode(record, env, Path(episode_dir), trial, attention)
     return rows
 
 
-def _save_episode(record, env, directory: Path, trial: int) -> None:
+def _save_episode(record, env, directory: Path, trial: int,
+                  attention: list | None = None) -> None:
     from socialzoo.render import save_animation, save_trajectory_figure
 
     directory.mkdir(parents=True, exist_ok=True)
     obstacles = env.core.layouts[0].obstacles
-    save_trajectory_figure(record, directory / f"trial_{trial:03d}.png", obstacles=obstacles)
+    weights = np.stack(attention) if attention else None
+    save_trajectory_figure(record, directory / f"trial_{trial:03d}.png", obstacles=obstacles,
+                           attention=weights)
     save_animation(record, directory / f"trial_{trial:03d}.gif", obstacles=obstacles)
 
 

@@ -181,6 +181,8 @@ class EpisodeRecord:
         min_step_distance: [T] smallest robot-human surface distance over the substeps of
             each step (negative = overlap); not read when N == 0.
         outcome: "success", "collision" or "timeout".
+        human_goal: [N, 2] each human's first goal (m), or None when not recorded; read by
+            :mod:`socialzoo.crowd_metrics`.
 
     Raises:
         ValueError: inconsistent shapes (naming the field), non-finite values, dt <= 0,
@@ -198,6 +200,7 @@ class EpisodeRecord:
     rewards: np.ndarray
     min_step_distance: np.ndarray
     outcome: str
+    human_goal: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.validate()
@@ -237,6 +240,8 @@ class EpisodeRecord:
         self.robot_start = _array("robot_start", self.robot_start, (2,))
         self.robot_goal = _array("robot_goal", self.robot_goal, (2,))
         self.min_step_distance = _array("min_step_distance", self.min_step_distance, (t,))
+        if self.human_goal is not None:
+            self.human_goal = _array("human_goal", self.human_goal, (n, 2))
 
         finite = ("rewards", "human_radius", "robot_position", "robot_velocity",
                   "human_position", "robot_start", "robot_goal")

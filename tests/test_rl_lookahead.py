@@ -141,3 +141,24 @@ def test_episode_reproducible_from_its_seed():
     assert np.array_equal(runs[0].rewards, runs[1].rewards)
     assert runs[0].states.shape == (runs[0].steps, 2, 13)
     assert episode_seed(0, "train", 5) != episode_seed(0, "val", 5)
+
+
+def test_model_predictor_follows_a_mixed_crowd():
+    cfg = EnvConfig(scenario="cc", human_model=["orca", "sfm", "hsfm"], n_humans=3,
+                    robot_visible=False, reward_mode="lookahead", action_type="discrete")
+    core = SocialNavCore(cfg, batch_size=1)
+    core.reset(0, seed=4)
+    position, velocity = HumanPredictor(cfg, "model").from_core(core)
+    before = core.state.position.copy()
+    core.step(np.array([0]))  # the robot is invisible: the crowd moves as predicted
+    assert np.allclose(position, core.state.position, atol=1e-12)
+    assert np.allclose(velocity, core.state.velocity, atol=1e-12)
+    assert not np.allclose(position, before)
+
+
+def test_crowd_model_demonstrator_refuses_a_mixed_crowd():
+    from socialzoo.rl.episodes import ModelDemonstrator
+
+    cfg = EnvConfig(scenario="cc", human_model=["orca", "sfm"], n_humans=2)
+    with pytest.raises(ValueError, match="il.demonstrator=orca"):
+        ModelDemonstrator(cfg)

@@ -63,9 +63,11 @@ def test_train_smoke_run_and_evaluate_the_checkpoint(tmp_path):
     ev = tmp_path / "eval"
     out = _run("evaluate.py", ["policy=sarl", f"checkpoint={run / 'checkpoints/best.pt'}",
                                "scenario=pt", "n_humans=3", "trials=2", "workers=1",
-                               "progress=false", f"hydra.run.dir={ev}"], tmp_path)
+                               "save_episodes=1", "progress=false", f"hydra.run.dir={ev}"],
+               tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert json.loads((ev / "summary.json").read_text())["episodes"] == 2
+    assert (ev / "episodes/trial_000.png").stat().st_size > 0  # with SARL's attention drawn
 
 
 def _settings(episodes, **train):
@@ -231,3 +233,9 @@ def test_config_of_the_lstm_rl_policies():
     value = _compose("policy=lstm_rl_value")
     assert value.policy == "lstm_rl_value" and value.env.n_humans == 5
     value.validate()
+
+
+def test_config_with_a_per_human_crowd():
+    s = _compose("n_humans=3", "+env.human_model=[orca,sfm,hsfm]", "il.demonstrator=orca")
+    assert s.env.human_models == ("orca", "sfm", "hsfm")
+    s.validate()

@@ -13,8 +13,8 @@ One :meth:`step` (one robot decision, ``robot_step`` s):
    missing ones, and given ones equal to the scripted intent, are scripted;
 3. ``substeps`` model substeps of ``human_dt``: the kernels move the humans and the robot
    (p += u dt) together and report the closest robot-human surface distance;
-4. the scenario's rules (goal lists, respawns) run, time advances, and in ``"substeps"``
-   mode the reward is computed from the substeps.
+4. time advances, the reward is computed (in ``"substeps"`` mode from the substeps), and
+   the scenario's rules (goal lists, respawns) run where a human is near its goal.
 """
 
 from __future__ import annotations
@@ -24,19 +24,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.human_reward import first_goal_done, human_step, weights_tuple
 from socialzoo.envs.kernels import (
     agent_features,
     finish_step,
     holonomic_velocity,
     human_features,
+    near_goal_slots,
+    observe,
+    record_step,
     robot_features,
 )
 from socialzoo.envs.noise import noisy_relative
-from socialzoo.envs.reward import NONE, OUTCOME_NAMES, lookahead_min_distance
+from socialzoo.envs.reward import NONE, OUTCOME_NAMES, SUCCESS, TIMEOUT, lookahead_min_distance
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
-from socialzoo.sim import CrowdState, Drive, RobotState, make_model, pack_obstacles
+from socialzoo.sim import CrowdState, Drive, RobotState, make_crowd_model, pack_obstacles
 from socialzoo.sim.obstacles import PackedObstacles
 
 #: Features of the robot's own state in its observation (world frame, SI units).
@@ -88,7 +92,7 @@ class SocialNavCore:
         self.n_humans = config.n_humans
         self.record = record
         self.scenario = make_scenario(config.scenario, **config.scenario_params)
-        self.model = make_model(config.human_model, config.human_model_params)
+        self.model = make_crowd_model(config.human_model, config.human_model_params)
         b, n = batch_size, config.n_humans
         self.rngs = [np.random.default_rng() for _ in range(b)]
         # observation noise has its own streams so the crowd is the same with or without it
@@ -118,12 +122,42 @@ class SocialNavCore:
             self.external[int(name.split("_")[1])] = True
         self._drive = Drive.scripted(b, n)
         self._any_external = bool(self.external.any())
-        self._no_human_reward = np.zeros((b, n))
-        self._no_human_reward.setflags(write=False)
+        #: the (read-only) human rewards of a step where no human is driven from outside
+        self.no_human_reward = np.zeros((b, n))
+        self.no_human_reward.setflags(write=False)
         self._no_obstacle_hit = np.zeros(b, dtype=bool)
         self._trigger = np.full((b, n), -np.inf)  # see Scenario.trigger_distance
+        self._near = np.zeros(b, dtype=np.int64)  # episodes where the rules may act
+        self._has_obstacles = np.zeros(b, dtype=bool)  # episodes with static obstacles
+        self._any_obstacles = False
+        self._lookahead = config.reward_mode == "lookahead"
+        self._substeps = config.substeps
+        self._finish_args = (  # the constant arguments of kernels.finish_step
+            self._lookahead, config.robot_step, config.time_limit, config.success_reward,
+            config.collision_penalty, config.discomfort_dist, config.discomfort_factor,
+            config.discount)
         self._records: list[dict[str, list] | None] = [None] * b
         self.finished_records: list[EpisodeRecord | None] = [None] * b
+        # humans-only mode (config.robot False) and the per-human bookkeeping of
+        # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
+        # and always in the humans-only mode)
+        self.robot_present = bool(config.robot)
+        self.first_goal = np.zeros((b, n, 2))
+        self.arrived = np.zeros((b, n), dtype=bool)
+        self.arrival_time = np.full((b, n), np.nan)
+        self.human_collided = np.zeros((b, n), dtype=bool)
+        self._human_weights = weights_tuple(config.human_reward)
+        self._all_humans = np.ones((b, n), dtype=bool)
+        self._no_robot_seen = np.zeros(b, dtype=bool)
+        #: the learned crowd driving config.learned_mask's humans (None: all scripted)
+        self.learned = None
+        self._learned_mask = np.array(config.learned_mask, dtype=bool).reshape(n)
+        if config.human_policy == "learned":
+            from socialzoo.policies.learned_human import LearnedCrowd
+
+            self.learned = LearnedCrowd.from_checkpoint(config.human_checkpoint, config)
+            self._learned_action = np.zeros((b, n, 2))
+            self._learned_given = np.zeros((b, n), dtype=bool)
 
     # -- episodes ---------------------------------------------------------------------------
 
@@ -137,12 +171,18 @@ class SocialNavCore:
         self._trigger[index] = self.scenario.trigger_distance(layout)
         self.noise_rngs[index] = np.random.default_rng(self.rngs[index].integers(2**63))
         self.obstacles[index] = pack_obstacles(layout.obstacles)
+        self._has_obstacles[index] = len(self.obstacles[index]) > 0
+        self._any_obstacles = bool(self._has_obstacles.any())
         s = self.state
         s.position[index] = layout.position
         s.velocity[index] = 0.0
         s.body_velocity[index] = 0.0
         s.angular_velocity[index] = 0.0
         s.goal[index] = layout.goal
+        self.first_goal[index] = layout.goal
+        self.arrived[index] = layout.static  # static humans (RC) have nowhere to go
+        self.arrival_time[index] = np.nan
+        self.human_collided[index] = False
         s.radius[index] = layout.radius
         s.v_max[index] = layout.v_max
         to_goal = layout.goal - layout.position
@@ -172,19 +212,23 @@ class SocialNavCore:
 
     # -- actions ----------------------------------------------------------------------------
 
-    def robot_velocity(self, action: np.ndarray) -> np.ndarray:
-        """Velocities [B, 2] (m/s) held over the step for robot actions ([B, 2] or [B])."""
+    def robot_velocity(self, action: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Velocities [B, 2] (m/s) held over the step for robot actions ([B, 2] or [B]),
+        written into ``out`` when given (else a new array)."""
         cfg = self.config
+        if out is None:
+            out = np.empty((self.batch_size, 2))
         if cfg.robot_kinematics == "unicycle":
-            velocity, self.robot_heading = unicycle_velocity(
+            out[:], self.robot_heading = unicycle_velocity(
                 self.robot_heading, action, cfg.robot_v_max, cfg.robot_omega_max,
                 cfg.robot_step)
-            return velocity
+            return out
         if cfg.action_type == "discrete":
             velocity = self.action_set[action.astype(np.int64)]
         else:
             velocity = action
-        return holonomic_velocity(velocity, cfg.robot_v_max, self.robot_heading)
+        holonomic_velocity(velocity, cfg.robot_v_max, self.robot_heading, out)
+        return out
 
     def scripted_intent(self) -> np.ndarray:
         """[B, N, 2] the preferred velocity each human's scripted policy would choose now."""
@@ -203,59 +247,127 @@ class SocialNavCore:
             human_action: [B, N, 2] preferred velocities (m/s) where ``human_given``.
             human_given: [B, N] bool; None: every human is scripted.
         """
-        if self.needs_reset.any():
+        if np.count_nonzero(self.needs_reset):
             raise RuntimeError(f"episodes {np.flatnonzero(self.needs_reset).tolist()} are "
                                "over or never started: call reset() first")
+        if self.learned is not None:
+            human_action, human_given = self._learned_actions(human_action, human_given)
+        if not self.robot_present:
+            return self._step_humans_only(human_action, human_given)
         cfg = self.config
-        s = self.state
-        u = self.robot_velocity(robot_action)
-        self.robot.velocity[:] = u
-        start_robot = self.robot.position.copy()
-        lookahead = cfg.reward_mode == "lookahead"
+        s, robot = self.state, self.robot
+        u = self.robot_velocity(robot_action, out=robot.velocity)
+        lookahead = self._lookahead
+        start_robot = robot.position.copy() if lookahead or self._any_obstacles else None
         if lookahead:
             ahead = lookahead_min_distance(start_robot, u, s.position, s.velocity, s.radius,
-                                           self.robot.radius, cfg.robot_step)
+                                           robot.radius, cfg.robot_step)
         drive = self._drive_for(human_action, human_given)
         rewarded = self._externally_driven(human_given)
         if rewarded is not None:
             goal_distance = np.linalg.norm(s.goal - s.position, axis=-1)
-        if self._shared_obstacles():
-            min_dist = self.model.advance(s, cfg.substeps, cfg.human_dt, self.obstacles[0],
-                                          drive=drive, robot=self.robot)
-        else:  # per-episode obstacles (CCSO): step the episodes one by one
-            min_dist = np.concatenate([
-                self.model.advance(_slot(s, b), cfg.substeps, cfg.human_dt, self.obstacles[b],
-                                   drive=_slot_drive(drive, b), robot=_slot_robot(self.robot, b))
-                for b in range(self.batch_size)])
-        hit_obstacle = self._robot_obstacle_collision(start_robot, self.robot.position)
+            velocity_before = s.velocity.copy()
+        min_dist = self._advance_humans(drive)
+        hit_obstacle = self._no_obstacle_hit if not self._any_obstacles else \
+            self._robot_obstacle_collision(start_robot, robot.position)
         if rewarded is None:
-            human_reward = self._no_human_reward
+            human_reward = self.no_human_reward
         else:
-            human_reward = self._human_rewards(rewarded, goal_distance)
-        to_goal = s.goal - s.position
-        may_change = np.hypot(to_goal[..., 0], to_goal[..., 1]) <= self._trigger + 1e-9
-        for b in np.flatnonzero(may_change.any(axis=1)):
-            layout = self.layouts[b]
-            moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
-            s.goal[b] = layout.goal
-            if moved.any():
-                s.reset_agents(b, moved)
-        end = start_robot + u * cfg.robot_step if lookahead else self.robot.position
-        reward, outcome, terminated, truncated = finish_step(
-            end, self.robot_goal, self.robot.radius, ahead if lookahead else min_dist,
-            self._no_obstacle_hit if hit_obstacle is None else hit_obstacle, self.time,
-            self.steps, self.discounted_return, self.needs_reset, lookahead, cfg.robot_step,
-            cfg.time_limit, cfg.success_reward, cfg.collision_penalty, cfg.discomfort_dist,
-            cfg.discomfort_factor, cfg.discount)
+            human_reward = self._human_rewards(rewarded, goal_distance, velocity_before,
+                                               self.time + cfg.robot_step)
+        end = start_robot + u * cfg.robot_step if lookahead else robot.position
+        b = self.batch_size
+        reward, outcome = np.empty(b), np.empty(b, dtype=np.int64)
+        terminated, truncated = np.empty(b, dtype=bool), np.empty(b, dtype=bool)
+        near = finish_step(end, self.robot_goal, robot.radius, ahead if lookahead else min_dist,
+                           hit_obstacle, self.time, self.steps, self.discounted_return,
+                           self.needs_reset, reward, outcome, terminated, truncated, s.position,
+                           s.goal, self._trigger, self._near, *self._finish_args)
+        if near:
+            self._apply_scenario_rules(self._near[:near])
         if self.record:
             self._record_step(reward, min_dist, outcome)
         return StepResult(reward=reward, terminated=terminated, truncated=truncated,
                           outcome=outcome, min_distance=min_dist, human_reward=human_reward)
 
+    def _advance_humans(self, drive: Drive | None) -> np.ndarray:
+        """Run one robot step's substeps (humans and robot); [B] closest surface distance."""
+        cfg = self.config
+        robot = self.robot if self.robot_present else None
+        if self._shared_obstacles():
+            return self.model.advance(self.state, self._substeps, cfg.human_dt,
+                                      self.obstacles[0], drive=drive, robot=robot)
+        # per-episode obstacles (CCSO): step the episodes one by one
+        return np.concatenate([
+            self.model.advance(_slot(self.state, b), self._substeps, cfg.human_dt,
+                               self.obstacles[b], drive=_slot_drive(drive, b),
+                               robot=None if robot is None else _slot_robot(robot, b))
+            for b in range(self.batch_size)])
+
+    def _step_humans_only(self, human_action: np.ndarray | None,
+                          human_given: np.ndarray | None) -> StepResult:
+        """:meth:`step` without a robot (``config.robot`` False): every human is rewarded,
+        the episode terminates when every human has reached its first goal (outcome
+        "success") and is truncated at the time limit ("timeout")."""
+        cfg = self.config
+        s = self.state
+        drive = self._drive_for(human_action, human_given)
+        goal_distance = np.linalg.norm(s.goal - s.position, axis=-1)
+        velocity_before = s.velocity.copy()
+        min_dist = self._advance_humans(drive)
+        self.time += cfg.robot_step
+        self.steps += 1
+        human_reward = self._human_rewards(self._all_humans, goal_distance, velocity_before,
+                                           self.time)
+        terminated = first_goal_done(self.arrived)
+        truncated = (self.time >= cfg.time_limit - 1e-9) & ~terminated
+        outcome = np.where(terminated, SUCCESS, np.where(truncated, TIMEOUT, NONE))
+        self.needs_reset |= terminated | truncated
+        reward = np.zeros(self.batch_size)
+        near = near_goal_slots(s.position, s.goal, self._trigger, self._near)
+        if near:
+            self._apply_scenario_rules(self._near[:near])
+        if self.record:
+            self._record_step(reward, min_dist, outcome)
+        return StepResult(reward=reward, terminated=terminated, truncated=truncated,
+                          outcome=outcome, min_distance=min_dist, human_reward=human_reward)
+
+    def _learned_actions(self, human_action: np.ndarray | None, human_given: np.ndarray | None
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """The given actions completed with the learned crowd's intents for its humans
+        that have no given action (given actions win)."""
+        own, seen_robot, others = self.human_observation(dtype=np.float32)
+        intent = self.learned.intent(own, seen_robot, others)
+        drive = self._learned_mask[None] if human_given is None else \
+            self._learned_mask[None] & ~human_given
+        action, given = self._learned_action, self._learned_given
+        if human_given is None:
+            action[:] = 0.0
+            given[:] = False
+        else:
+            action[:] = human_action
+            given[:] = human_given
+        np.copyto(action, intent, where=drive[..., None])
+        given |= drive
+        return action, given
+
+    def _apply_scenario_rules(self, slots: np.ndarray) -> None:
+        """The scenario's rules (goal lists, respawns) in episodes ``slots``, those where a
+        human is near its goal."""
+        s = self.state
+        for b in slots:
+            layout = self.layouts[b]
+            moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
+            s.goal[b] = layout.goal
+            if moved.any():
+                s.reset_agents(b, moved)
+
     def _shared_obstacles(self) -> bool:
         """Whether one obstacle set serves every episode (one batched kernel call)."""
+        if self.batch_size == 1 or not self._any_obstacles:
+            return True
         first = self.obstacles[0]
-        return self.batch_size == 1 or all(o is first for o in self.obstacles)
+        return all(o is first for o in self.obstacles)
 
     def _drive_for(self, human_action: np.ndarray | None,
                    human_given: np.ndarray | None) -> Drive | None:
@@ -279,23 +391,25 @@ class SocialNavCore:
             return np.broadcast_to(self.external, (self.batch_size, self.n_humans))
         return given | self.external
 
-    def _human_rewards(self, mask: np.ndarray, goal_distance: np.ndarray) -> np.ndarray:
-        """[B, N] rewards of externally driven humans (``mask``; 0 for scripted ones).
+    def _human_rewards(self, mask: np.ndarray, goal_distance: np.ndarray,
+                       velocity_before: np.ndarray, time_after: np.ndarray) -> np.ndarray:
+        """[B, N] rewards of the humans in ``mask`` (0 for the others), per
+        :mod:`socialzoo.envs.human_reward` with ``config.human_reward``'s weights, and the
+        per-human bookkeeping (``arrived``, ``arrival_time``, ``human_collided``).
 
-        An externally driven human (an action was passed for it, or it is listed in
-        ``external_humans``) gets its progress toward its goal this step (m), minus 0.25
-        when it overlaps another human or the visible robot at the end of the step.
+        With the default weights an externally driven human (an action was passed for it,
+        or it is listed in ``external_humans``) gets its progress toward its goal this step
+        (m), minus 0.25 when it overlaps another human or the visible robot at the end of
+        the step.
         """
-        s = self.state
-        progress = goal_distance - np.linalg.norm(s.goal - s.position, axis=-1)
-        gap = np.linalg.norm(s.position[:, :, None] - s.position[:, None], axis=-1)
-        gap -= s.radius[:, :, None] + s.radius[:, None]
-        gap[:, np.arange(self.n_humans), np.arange(self.n_humans)] = np.inf
-        overlap = (gap < 0).any(axis=2)
-        robot_gap = np.linalg.norm(s.position - self.robot.position[:, None], axis=-1) \
-            - s.radius - self.robot.radius[:, None]
-        overlap |= (robot_gap < 0) & self.robot.visible[:, None]
-        return np.where(mask, progress - 0.25 * overlap, 0.0)
+        s, robot = self.state, self.robot
+        reward = np.empty((self.batch_size, self.n_humans))
+        seen = robot.visible if self.robot_present else self._no_robot_seen
+        human_step(s.position, s.velocity, velocity_before, goal_distance, s.goal,
+                   self.first_goal, s.radius, robot.position, robot.radius, seen,
+                   np.ascontiguousarray(mask), time_after, self.arrived, self.arrival_time,
+                   self.human_collided, *self._human_weights, self.config.robot_step, reward)
+        return reward
 
     def _robot_obstacle_collision(self, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
         """[B] whether the robot's straight path this step touched a static obstacle
@@ -318,32 +432,35 @@ class SocialNavCore:
     # -- recording --------------------------------------------------------------------------
 
     def _record_step(self, reward: np.ndarray, min_dist: np.ndarray, outcome: np.ndarray) -> None:
-        for b in range(self.batch_size):
-            rec = self._records[b]
+        for b, rec in enumerate(self._records):
             if rec is None:
                 continue
             k = int(self.steps[b])
-            rec["robot_position"][k] = self.robot.position[b]
-            rec["robot_velocity"][k] = self.robot.velocity[b]
-            rec["human_position"][k] = self.state.position[b]
-            rec["rewards"][k - 1] = reward[b]
-            rec["min_step_distance"][k - 1] = min_dist[b]
+            record_step(b, k, self.robot.position, self.robot.velocity, self.state.position,
+                        reward, min_dist, rec["robot_position"], rec["robot_velocity"],
+                        rec["human_position"], rec["rewards"], rec["min_step_distance"])
             if outcome[b] != NONE:
-                layout = self.layouts[b]
-                self.finished_records[b] = EpisodeRecord(
-                    dt=self.config.robot_step,
-                    robot_position=rec["robot_position"][:k + 1],
-                    robot_velocity=rec["robot_velocity"][:k + 1],
-                    human_position=rec["human_position"][:k + 1],
-                    human_radius=layout.radius.copy(),
-                    robot_radius=float(self.robot.radius[b]),
-                    robot_start=self.robot_start[b].copy(),
-                    robot_goal=self.robot_goal[b].copy(),
-                    rewards=rec["rewards"][:k],
-                    min_step_distance=rec["min_step_distance"][:k],
-                    outcome=OUTCOME_NAMES[int(outcome[b])],
-                )
-                self._records[b] = None
+                self._finish_record(b, k, outcome[b])
+
+    def _finish_record(self, b: int, k: int, outcome: int) -> None:
+        """Episode ``b`` ended after step ``k``: its record becomes an EpisodeRecord."""
+        rec = self._records[b]
+        layout = self.layouts[b]
+        self.finished_records[b] = EpisodeRecord(
+            dt=self.config.robot_step,
+            robot_position=rec["robot_position"][:k + 1],
+            robot_velocity=rec["robot_velocity"][:k + 1],
+            human_position=rec["human_position"][:k + 1],
+            human_radius=layout.radius.copy(),
+            robot_radius=float(self.robot.radius[b]),
+            robot_start=self.robot_start[b].copy(),
+            robot_goal=self.robot_goal[b].copy(),
+            rewards=rec["rewards"][:k],
+            min_step_distance=rec["min_step_distance"][:k],
+            outcome=OUTCOME_NAMES[int(outcome)],
+            human_goal=self.first_goal[b].copy(),
+        )
+        self._records[b] = None
 
     # -- observations -----------------------------------------------------------------------
 
@@ -368,6 +485,28 @@ class SocialNavCore:
         humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
         agent_features(position, velocity, s.radius, s.heading, s.angular_velocity, humans)
         return robot, humans
+
+    def observations(self, dtype=np.float64) -> tuple[np.ndarray, ...]:
+        """:meth:`robot_observation` (noisy) and :meth:`human_observation` in one kernel call:
+        (robot [B, 9], humans [B, N, 7], self [B, N, 10], robot [B, N, 6], others
+        [B, N, N-1, 7]), new arrays."""
+        cfg = self.config
+        s, r = self.state, self.robot
+        b, n = self.batch_size, self.n_humans
+        position, velocity = s.position, s.velocity
+        if cfg.noise > 0 and n:
+            position, velocity = noisy_relative(self.noise_rngs, r.position, r.velocity,
+                                                position, velocity, cfg.noise)
+        robot = np.empty((b, len(ROBOT_FEATURES)), dtype=dtype)
+        humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
+        own = np.empty((b, n, len(HUMAN_SELF_FEATURES)), dtype=dtype)
+        seen_robot = np.empty((b, n, len(HUMAN_ROBOT_FEATURES)), dtype=dtype)
+        others = np.empty((b, n, max(n - 1, 0), len(AGENT_FEATURES)), dtype=dtype)
+        observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
+                self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
+                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity, robot, humans, own,
+                seen_robot, others)
+        return robot, humans, own, seen_robot, others
 
     def human_observation(self, dtype=np.float64
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

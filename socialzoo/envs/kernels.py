@@ -17,11 +17,11 @@ NONE, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 
 
 @nb.njit(cache=True, error_model="numpy")
-def holonomic_velocity(action, v_max, heading):
-    """Velocities [B, 2] (m/s): ``action`` [B, 2] with its norm clipped to ``v_max``;
-    ``heading`` [B] becomes the velocity angle wherever the robot moves (in place)."""
+def holonomic_velocity(action, v_max, heading, out):
+    """Fill ``out`` [B, 2] with the velocities (m/s): ``action`` [B, 2] with its norm
+    clipped to ``v_max``; ``heading`` [B] becomes the velocity angle wherever the robot
+    moves (in place)."""
     n = action.shape[0]
-    out = np.empty((n, 2))
     for b in range(n):
         vx = float(action[b, 0])
         vy = float(action[b, 1])
@@ -33,7 +33,25 @@ def holonomic_velocity(action, v_max, heading):
             heading[b] = math.atan2(vy, vx)
         out[b, 0] = vx
         out[b, 1] = vy
-    return out
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def outcome_of(d, reached, timed_out, collided, success_reward, collision_penalty,
+               discomfort_dist, discomfort_factor, robot_step, timeout_overrides):
+    """(reward, outcome code) of one episode's step: :func:`step_outcome` for one entry."""
+    r = 0.0
+    if 0.0 <= d < discomfort_dist:
+        r = (d - discomfort_dist) * discomfort_factor * robot_step
+    code = TIMEOUT if timed_out else NONE
+    if timeout_overrides and timed_out:
+        r = 0.0
+    elif collided:
+        code = COLLISION
+        r = collision_penalty
+    elif reached:
+        code = SUCCESS
+        r = success_reward
+    return r, code
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -49,34 +67,11 @@ def step_outcome(distance, reached, timed_out, collided, success_reward, collisi
     reward = np.zeros(n)
     outcome = np.zeros(n, dtype=np.int64)
     for b in range(n):
-        d = distance[b]
-        r = 0.0
-        if 0.0 <= d < discomfort_dist:
-            r = (d - discomfort_dist) * discomfort_factor * robot_step
-        code = TIMEOUT if timed_out[b] else NONE
-        if timeout_overrides and timed_out[b]:
-            r = 0.0
-        elif collided[b]:
-            code = COLLISION
-            r = collision_penalty
-        elif reached[b]:
-            code = SUCCESS
-            r = success_reward
-        reward[b] = r
-        outcome[b] = code
+        reward[b], outcome[b] = outcome_of(
+            distance[b], reached[b], timed_out[b], collided[b], success_reward,
+            collision_penalty, discomfort_dist, discomfort_factor, robot_step,
+            timeout_overrides)
     return reward, outcome
-
-
-@nb.njit(cache=True, error_model="numpy")
-def goal_reached(position, goal, radius):
-    """[B] whether each robot centre is closer than its radius to its goal."""
-    n = position.shape[0]
-    out = np.empty(n, dtype=np.bool_)
-    for b in range(n):
-        dx = position[b, 0] - goal[b, 0]
-        dy = position[b, 1] - goal[b, 1]
-        out[b] = math.sqrt(dx * dx + dy * dy) < radius[b]
-    return out
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -149,37 +144,84 @@ def human_features(position, velocity, goal, radius, v_max, heading, omega, robo
 
 
 @nb.njit(cache=True, error_model="numpy")
+def observe(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading, robot_visible,
+            seen_pos, seen_vel, position, velocity, goal, radius, human_v_max, heading, omega,
+            robot_out, humans_out, own, seen_robot, others):
+    """Every observation in one call: :func:`robot_features` into ``robot_out``,
+    :func:`agent_features` of the humans as the robot sees them (``seen_pos``/``seen_vel``,
+    noisy or not) into ``humans_out``, and :func:`human_features` (true states)."""
+    robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading,
+                   robot_out)
+    agent_features(seen_pos, seen_vel, radius, heading, omega, humans_out)
+    human_features(position, velocity, goal, radius, human_v_max, heading, omega, robot_pos,
+                   robot_vel, robot_radius, robot_visible, own, seen_robot, others)
+
+
+@nb.njit(cache=True)
+def record_step(b, k, robot_pos, robot_vel, human_pos, reward, min_dist, rec_robot_pos,
+                rec_robot_vel, rec_human_pos, rec_rewards, rec_min_dist):
+    """Store episode ``b`` after its step ``k`` in its record: robot and human positions
+    and the robot velocity in row k, the step's reward and closest distance in row k - 1."""
+    rec_robot_pos[k, 0] = robot_pos[b, 0]
+    rec_robot_pos[k, 1] = robot_pos[b, 1]
+    rec_robot_vel[k, 0] = robot_vel[b, 0]
+    rec_robot_vel[k, 1] = robot_vel[b, 1]
+    for i in range(human_pos.shape[1]):
+        rec_human_pos[k, i, 0] = human_pos[b, i, 0]
+        rec_human_pos[k, i, 1] = human_pos[b, i, 1]
+    rec_rewards[k - 1] = reward[b]
+    rec_min_dist[k - 1] = min_dist[b]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def near_goal_slots(position, goal, trigger, out):
+    """Write into ``out`` [B] the indices of the episodes where some human is within its
+    trigger distance (``trigger`` [B, N], m, + 1e-9) of its goal (only there can the
+    scenario's rules act); returns how many there are."""
+    count = 0
+    for b in range(position.shape[0]):
+        for i in range(position.shape[1]):
+            dist = math.hypot(goal[b, i, 0] - position[b, i, 0], goal[b, i, 1] - position[b, i, 1])
+            if dist <= trigger[b, i] + 1e-9:
+                out[count] = b
+                count += 1
+                break
+    return count
+
+
+@nb.njit(cache=True, error_model="numpy")
 def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time, steps,
-                discounted_return, needs_reset, lookahead, robot_step, time_limit,
+                discounted_return, needs_reset, reward, outcome, terminated, truncated,
+                position, goal, trigger, near, lookahead, robot_step, time_limit,
                 success_reward, collision_penalty, discomfort_dist, discomfort_factor,
                 discount):
     """Close one robot step for B episodes, in place: advance ``time``/``steps``, decide
     success (``robot_end`` within the robot radius of its goal), timeout and collision
-    (``distance`` < 0 or ``hit_obstacle``), and add the discounted reward.
+    (``distance`` < 0 or ``hit_obstacle``), add the discounted reward, and fill
+    ``reward``/``outcome``/``terminated``/``truncated`` [B].
 
     ``robot_end`` is the robot's position after the step, or in the lookahead mode its
     planned end position; there the timeout fires at t >= time_limit - 1 s *before* the
-    step. Returns (reward [B], outcome [B], terminated [B], truncated [B]).
+    step. Also lists in ``near`` the episodes whose scenario rules may act (humans at
+    ``position`` near ``goal``, see :func:`near_goal_slots`) and returns their count.
     """
-    n = distance.shape[0]
-    reached = goal_reached(robot_end, robot_goal, robot_radius)
-    timed_out = np.empty(n, dtype=np.bool_)
-    collided = np.empty(n, dtype=np.bool_)
-    for b in range(n):
-        limit = time_limit - 1.0 if lookahead else time_limit
+    limit = time_limit - 1.0 if lookahead else time_limit
+    for b in range(distance.shape[0]):
+        dx = robot_end[b, 0] - robot_goal[b, 0]
+        dy = robot_end[b, 1] - robot_goal[b, 1]
+        reached = math.sqrt(dx * dx + dy * dy) < robot_radius[b]
         before = time[b]
         time[b] = before + robot_step
         steps[b] += 1
-        timed_out[b] = (before if lookahead else time[b]) >= limit - 1e-9
-        collided[b] = distance[b] < 0.0 or hit_obstacle[b]
-    reward, outcome = step_outcome(distance, reached, timed_out, collided, success_reward,
-                                   collision_penalty, discomfort_dist, discomfort_factor,
-                                   robot_step, lookahead)
-    terminated = np.empty(n, dtype=np.bool_)
-    truncated = np.empty(n, dtype=np.bool_)
-    for b in range(n):
-        discounted_return[b] += discount ** (steps[b] - 1) * reward[b]
-        truncated[b] = outcome[b] == TIMEOUT
-        terminated[b] = outcome[b] != NONE and not truncated[b]
+        timed_out = (before if lookahead else time[b]) >= limit - 1e-9
+        collided = distance[b] < 0.0 or hit_obstacle[b]
+        r, code = outcome_of(distance[b], reached, timed_out, collided, success_reward,
+                             collision_penalty, discomfort_dist, discomfort_factor,
+                             robot_step, lookahead)
+        reward[b] = r
+        outcome[b] = code
+        discounted_return[b] += discount ** (steps[b] - 1) * r
+        truncated[b] = code == TIMEOUT
+        terminated[b] = code != NONE and not truncated[b]
         needs_reset[b] = needs_reset[b] or terminated[b] or truncated[b]
-    return reward, outcome, terminated, truncated
+    return near_goal_slots(position, goal, trigger, near)

@@ -14,6 +14,13 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
 * An episode ends for all agents at once (robot collision, goal, or time limit); humans
   never end on their own. Rewards: the robot's per :mod:`socialzoo.envs.reward`; humans get
   0 unless externally driven (progress to their goal, -0.25 per overlap).
+* Humans-only mode (``robot=False``): ``possible_agents`` are the humans, no robot acts
+  or is seen, every human is rewarded, and the episode ends when every human has reached
+  its first goal (terminated) or at the time limit (truncated); see ``EnvConfig.robot``.
+  Every human's info then holds ``arrived``, ``collided``, ``success`` (its first goal
+  reached without a collision before) and ``time_to_goal`` (s, NaN until it arrives);
+  at the end of an episode ``infos[h]["crowd"]`` holds the crowd metrics of
+  :func:`socialzoo.crowd_metrics.crowd_metrics`.
 * ``infos["robot"]`` holds ``outcome``, ``time``, ``min_distance`` (closest surface distance
   over the step's substeps) and ``discounted_return``; at the end of an episode also
   ``episode``: the study's metrics (:func:`socialzoo.metrics.episode_metrics`).
@@ -45,12 +52,16 @@ class SocialNavParallelEnv(ParallelEnv):
         self.config = config if config is not None else EnvConfig.from_kwargs(**options)
         self.render_mode = self.config.render_mode
         self.core = SocialNavCore(self.config, batch_size=1, record=True)
-        self.possible_agents = ["robot", *self.config.human_names]
+        self._has_robot = bool(self.config.robot)
+        self.possible_agents = (["robot"] if self._has_robot else []) + list(
+            self.config.human_names)
         self.agents: list[str] = []
-        self._human_index = {name: i for i, name in enumerate(self.config.human_names)}
+        self._human_names = self.config.human_names
+        self._human_index = {name: i for i, name in enumerate(self._human_names)}
         n = self.config.n_humans
         self._human_action = np.zeros((1, n, 2))
         self._human_given = np.zeros((1, n), dtype=bool)
+        self._zero_human_rewards = dict.fromkeys(self.config.human_names, 0.0)
         self._dtype = np.dtype(self.config.obs_dtype)
         self._window = None
         robot_obs = sz_spaces.robot_observation_space(self.config)
@@ -74,8 +85,11 @@ class SocialNavParallelEnv(ParallelEnv):
 
     def _check_agent(self, agent: str) -> None:
         if agent not in self.possible_agents:
-            raise ValueError(f"unknown agent {agent!r}; agents are 'robot' and "
-                             f"'human_0' .. 'human_{self.config.n_humans - 1}'")
+            raise ValueError(f"unknown agent {agent!r}; agents are {self._agents_text()}")
+
+    def _agents_text(self) -> str:
+        humans = f"'human_0' .. 'human_{self.config.n_humans - 1}'"
+        return f"'robot' and {humans}" if self._has_robot else f"{humans} (robot=False)"
 
     # -- API --------------------------------------------------------------------------------
 
@@ -91,41 +105,36 @@ class SocialNavParallelEnv(ParallelEnv):
         if not isinstance(actions, dict):
             raise ValueError("actions must be a dict agent -> action, got "
                              f"{type(actions).__name__}")
-        unknown = [a for a in actions if a not in self._human_index and a != "robot"]
-        if unknown:
-            raise ValueError(f"actions for unknown agents {unknown}; agents are 'robot' and "
-                             f"'human_0' .. 'human_{self.config.n_humans - 1}'")
-        if "robot" not in actions:
-            raise ValueError("the robot's action is required in every step")
+        if not self._has_robot:
+            return self._step_humans_only(actions)
+        only_robot = len(actions) == 1 and "robot" in actions
+        if not only_robot:
+            self._check_action_agents(actions)
         robot_action = sz_spaces.check_robot_action(self.config, actions["robot"])
-        self._human_given[:] = False
-        for name, action in actions.items():
-            if name == "robot":
-                continue
-            i = self._human_index[name]
-            self._human_action[0, i] = sz_spaces.check_vector_action(name, action)
-            self._human_given[0, i] = True
-        missing = [h for h in self.config.external_humans
-                   if not self._human_given[0, self._human_index[h]]]
-        if missing:
-            raise ValueError(f"external_humans {missing} need an action in every step")
-        result = self.core.step(robot_action[None], self._human_action, self._human_given)
-        done = bool(result.terminated[0] or result.truncated[0])
-        rewards = {"robot": float(result.reward[0])}
-        for name, i in self._human_index.items():
-            rewards[name] = float(result.human_reward[0, i])
+        human_action = human_given = None
+        if not only_robot or self.config.external_humans:
+            human_action, human_given = self._human_actions(actions)
+        core = self.core
+        result = core.step(robot_action[None], human_action, human_given)
         terminated = bool(result.terminated[0])
         truncated = bool(result.truncated[0])
+        done = terminated or truncated
+        rewards = {"robot": float(result.reward[0])}
+        if result.human_reward is core.no_human_reward:
+            rewards.update(self._zero_human_rewards)
+        else:
+            rewards.update(zip(self._human_names, result.human_reward[0].tolist(),
+                               strict=True))
         terminations = dict.fromkeys(self.agents, terminated)
         truncations = dict.fromkeys(self.agents, truncated)
         robot_info = {
             "outcome": OUTCOME_NAMES[int(result.outcome[0])],
-            "time": float(self.core.time[0]),
+            "time": float(core.time[0]),
             "min_distance": float(result.min_distance[0]),
-            "discounted_return": float(self.core.discounted_return[0]),
+            "discounted_return": float(core.discounted_return[0]),
         }
-        if done and self.core.finished_records[0] is not None:
-            robot_info["episode"] = episode_metrics(self.core.finished_records[0],
+        if done and core.finished_records[0] is not None:
+            robot_info["episode"] = episode_metrics(core.finished_records[0],
                                                     gamma=self.config.gamma,
                                                     v_max=self.config.robot_v_max)
         infos = {agent: {} for agent in self.agents}
@@ -137,29 +146,85 @@ class SocialNavParallelEnv(ParallelEnv):
             self.render()
         return observations, rewards, terminations, truncations, infos
 
+    def _step_humans_only(self, actions: dict[str, Any]):
+        """:meth:`step` in the humans-only mode (``config.robot`` False)."""
+        self._check_action_agents(actions)
+        human_action, human_given = self._human_actions(actions)
+        core = self.core
+        result = core.step(None, human_action, human_given)
+        terminated = bool(result.terminated[0])
+        truncated = bool(result.truncated[0])
+        rewards = dict(zip(self._human_names, result.human_reward[0].tolist(), strict=True))
+        terminations = dict.fromkeys(self.agents, terminated)
+        truncations = dict.fromkeys(self.agents, truncated)
+        arrived, collided = core.arrived[0].tolist(), core.human_collided[0].tolist()
+        times = core.arrival_time[0].tolist()
+        infos = {name: {"arrived": a, "collided": c, "success": a and not c,
+                        "time_to_goal": t}
+                 for name, a, c, t in zip(self._human_names, arrived, collided, times,
+                                          strict=True)}
+        observations = self._observations()
+        if terminated or truncated:
+            if core.finished_records[0] is not None:
+                from socialzoo.crowd_metrics import crowd_metrics
+
+                crowd = crowd_metrics(core.finished_records[0], robot=False)
+                for info in infos.values():
+                    info["crowd"] = crowd
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _check_action_agents(self, actions: dict[str, Any]) -> None:
+        unknown = [a for a in actions if a not in self._human_index
+                   and (a != "robot" or not self._has_robot)]
+        if unknown:
+            raise ValueError(f"actions for unknown agents {unknown}; agents are "
+                             f"{self._agents_text()}")
+        if self._has_robot and "robot" not in actions:
+            raise ValueError("the robot's action is required in every step")
+
+    def _human_actions(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """The humans' validated actions [1, N, 2] and which were given [1, N]."""
+        self._human_given[:] = False
+        for name, action in actions.items():
+            if name == "robot":
+                continue
+            i = self._human_index[name]
+            self._human_action[0, i] = sz_spaces.check_vector_action(name, action)
+            self._human_given[0, i] = True
+        missing = [h for h in self.config.external_humans
+                   if not self._human_given[0, self._human_index[h]]]
+        if missing:
+            raise ValueError(f"external_humans {missing} need an action in every step")
+        return self._human_action, self._human_given
+
     @property
     def episode_record(self):
         """The :class:`~socialzoo.metrics.EpisodeRecord` of the last finished episode."""
         return self.core.finished_records[0]
 
     def _observations(self) -> dict[str, Any]:
-        dtype = self._dtype
-        robot, humans = self.core.robot_observation(dtype=dtype)
-        obs: dict[str, Any] = {"robot": {"robot": robot[0], "humans": humans[0]}}
-        if self.config.n_humans:
-            own, seen_robot, others = self.core.human_observation(dtype=dtype)
-            own, seen_robot, others = own[0], seen_robot[0], others[0]
-            for name, i in self._human_index.items():
-                obs[name] = {"self": own[i], "robot": seen_robot[i], "others": others[i]}
+        robot, humans, own, seen_robot, others = self.core.observations(dtype=self._dtype)
+        obs: dict[str, Any] = {"robot": {"robot": robot[0], "humans": humans[0]}} \
+            if self._has_robot else {}
+        # list() makes the per-human views in one C loop, the fastest way to get them
+        obs.update({name: {"self": mine, "robot": seen, "others": rest}
+                    for name, mine, seen, rest in zip(self._human_names, list(own[0]),
+                                                      list(seen_robot[0]), list(others[0]),
+                                                      strict=True)})
         return obs
 
     def state(self) -> np.ndarray:
         """Global state: the robot's features, then every human's (noise-free, float64)."""
         s = self.core.state
-        robot, _ = self.core.robot_observation(noisy=False)
         own = np.concatenate([s.position[0], s.velocity[0], s.goal[0], s.radius[0][:, None],
                               s.v_max[0][:, None], s.heading[0][:, None],
                               s.angular_velocity[0][:, None]], axis=1)
+        if not self._has_robot:  # humans-only mode: the humans' features alone
+            return own.ravel()
+        robot, _ = self.core.robot_observation(noisy=False)
         return np.concatenate([robot[0], own.ravel()])
 
     # -- rendering --------------------------------------------------------------------------
@@ -171,7 +236,8 @@ class SocialNavParallelEnv(ParallelEnv):
 
         core = self.core
         layout = core.layouts[0]
-        frame = render_frame(core.robot.position[0], float(core.robot.radius[0]),
+        frame = render_frame(core.robot.position[0],
+                             float(core.robot.radius[0]) if self._has_robot else 0.0,
                              core.state.position[0], core.state.radius[0], core.robot_goal[0],
                              obstacles=layout.obstacles if layout is not None else None,
                              time=float(core.time[0]))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
@@ -89,6 +91,6 @@ def check_vector_action(agent: str, action: object) -> np.ndarray:
                          f"got {action!r}") from None
     if value.shape != (2,):
         raise ValueError(f"action of {agent!r} must have shape (2,), got shape {value.shape}")
-    if not np.all(np.isfinite(value)):
+    if not (math.isfinite(value[0]) and math.isfinite(value[1])):
         raise ValueError(f"action of {agent!r} contains NaN or inf: {value.tolist()}")
     return value

@@ -7,7 +7,7 @@ keeps re-computing every substep as the reference software does.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from socialzoo.envs.core import HUMAN_SELF_FEATURES
-from socialzoo.sim import make_model
+from socialzoo.sim import MixedModel, MotionModel, make_crowd_model
 
 _PX, _PY = HUMAN_SELF_FEATURES.index("px"), HUMAN_SELF_FEATURES.index("py")
 _GX, _GY = HUMAN_SELF_FEATURES.index("gx"), HUMAN_SELF_FEATURES.index("gy")
@@ -26,34 +26,62 @@ class ScriptedHuman:
     """Callable human observation -> scripted intent (preferred velocity, m/s).
 
     Args:
-        human_model: the crowd's motion model name ("orca", "sfm", "hsfm", ...).
-        params: its parameter overrides (those that change the intent, e.g. ORCA's
-            ``pref_speed``).
+        human_model: the crowd's motion model name ("orca", "sfm", "hsfm", ...), or one
+            name per human (a crowd of mixed models: the env's resolved
+            ``config.human_model``).
+        params: the parameter overrides (those that change the intent, e.g. ORCA's
+            ``pref_speed``), flat or per model name as ``EnvConfig.human_model_params``.
     """
 
-    def __init__(self, human_model: str = "hsfm", params: Mapping[str, Any] | None = None):
-        self.model = make_model(human_model, params)
+    def __init__(self, human_model: str | Sequence[str] = "hsfm",
+                 params: Mapping[str, Any] | None = None):
+        self.model = make_crowd_model(human_model, params)
 
     def intent(self, own: np.ndarray) -> np.ndarray:
-        """Intents [..., 2] from human self-features [..., 10] (HUMAN_SELF_FEATURES)."""
-        own = np.asarray(own, dtype=np.float64)
-        return self.model.scripted_intent(own[..., [_PX, _PY]], own[..., [_GX, _GY]],
-                                          own[..., _R], own[..., _V])
+        """Intents [..., 2] from human self-features [..., 10] (HUMAN_SELF_FEATURES); for
+        mixed models ``own`` holds every human, [..., N, 10] in index order."""
+        return _intent(self.model, own)
 
-    def __call__(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The action for one human's observation dict (its ``"self"`` entry is read)."""
-        return self.intent(observation["self"]).astype(np.float32)
+    def __call__(self, observation: Mapping[str, np.ndarray], agent: str | None = None
+                 ) -> np.ndarray:
+        """The action for one human's observation dict (its ``"self"`` entry is read);
+        with mixed models ``agent`` ("human_i") names the human, whose model is used."""
+        own = observation["self"]
+        model = self.model
+        if isinstance(model, MixedModel) and np.ndim(own) == 1:
+            model = model.models[model.owner[_agent_index(agent, model)]]
+        return _intent(model, own).astype(np.float32)
+
+
+def _intent(model: MotionModel, own: np.ndarray) -> np.ndarray:
+    own = np.asarray(own, dtype=np.float64)
+    return model.scripted_intent(own[..., [_PX, _PY]], own[..., [_GX, _GY]], own[..., _R],
+                                 own[..., _V])
+
+
+def _agent_index(agent: str | None, model: MixedModel) -> int:
+    """Index of ``agent`` ("human_i") in a mixed crowd."""
+    n = model.owner.shape[0]
+    if agent is None:
+        raise ValueError("this crowd mixes motion models: name the human, "
+                         "policy(observation, 'human_i')")
+    head, _, tail = str(agent).partition("_")
+    if head != "human" or not tail.isdigit() or int(tail) >= n:
+        raise ValueError(f"agent must be one of human_0 .. human_{n - 1}, got {agent!r}")
+    return int(tail)
 
 
 class ScriptedHumanModule(nn.Module):
     """:class:`ScriptedHuman` as a torch module: self-features [..., 10] -> actions [..., 2].
 
-    Wrap it for torchrl's ``human`` group, e.g.
+    With mixed models the self-features hold the whole group, [..., N, 10]. Wrap it for
+    torchrl's ``human`` group, e.g.
     ``TensorDictModule(ScriptedHumanModule("hsfm"), in_keys=[("human", "observation", "self")],
     out_keys=[("human", "action")])``.
     """
 
-    def __init__(self, human_model: str = "hsfm", params: Mapping[str, Any] | None = None):
+    def __init__(self, human_model: str | Sequence[str] = "hsfm",
+                 params: Mapping[str, Any] | None = None):
         super().__init__()
         self.policy = ScriptedHuman(human_model, params)
 

@@ -136,6 +136,11 @@ class ModelDemonstrator:
     def __init__(self, config: EnvConfig, safety_space: float = 0.15) -> None:
         if not safety_space >= 0:
             raise ValueError(f"safety_space must be >= 0 (m), got {safety_space!r}")
+        if not isinstance(config.human_model, str):
+            raise ValueError(
+                "the crowd-model demonstrator moves the robot by the crowd's motion model, but "
+                f"this crowd mixes {sorted(set(config.human_models))}: use "
+                "il.demonstrator=orca, or one model for the training crowd")
         self.config = config
         self.safety_space = float(safety_space)
         self.model = make_model(config.human_model, config.human_model_params)

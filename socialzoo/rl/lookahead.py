@@ -50,7 +50,7 @@ from socialzoo.policies.joint_state import (
     rotated_joint_state,
 )
 from socialzoo.rl.fused import flush_denormals
-from socialzoo.sim import CrowdState, RobotState, make_model
+from socialzoo.sim import CrowdState, RobotState, make_crowd_model
 
 PREDICTORS = ("model", "constant_velocity")
 
@@ -70,7 +70,7 @@ class HumanPredictor:
         check_predictor(predictor)
         self.config = config
         self.predictor = predictor
-        self.model = make_model(config.human_model, config.human_model_params) \
+        self.model = make_crowd_model(config.human_model, config.human_model_params) \
             if predictor == "model" else None
 
     def from_core(self, core: SocialNavCore) -> tuple[np.ndarray, np.ndarray]:

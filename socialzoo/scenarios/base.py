@@ -306,7 +306,8 @@ def advance_goal_lists(layout: Layout, position: np.ndarray) -> np.ndarray:
     arrived = np.hypot(offset[:, 0], offset[:, 1]) <= layout.radius
     arrived &= ~layout.static
     if arrived.any() and layout.goals.shape[1] > 1:
-        layout.goals[arrived] = np.roll(layout.goals[arrived], -1, axis=1)
+        lists = layout.goals[arrived]  # rotated left by one (as np.roll(-1), much faster)
+        layout.goals[arrived] = np.concatenate([lists[:, 1:], lists[:, :1]], axis=1)
         layout.goal[arrived] = layout.goals[arrived, 0]
     return arrived
 

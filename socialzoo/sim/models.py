@@ -98,6 +98,25 @@ class MotionModel(ABC):
         active = (dist >= radius[..., None]) & (dist > 1e-12)
         return np.where(active, v_max[..., None] * offset / np.where(active, dist, 1.0), 0.0)
 
+    def stepper(self, state: CrowdState, n_substeps: int, dt: float,
+                obstacles: PackedObstacles, drive: Drive | None = None,
+                robot: RobotState | None = None, recorder: Recorder | None = None
+                ) -> tuple[Callable[[], None], np.ndarray]:
+        """``advance`` prepared once and run many times: (run, min_dist).
+
+        Every ``run()`` advances ``state`` exactly as ``advance`` with these arguments would
+        and lowers ``min_dist`` [B] (m) to the closest robot-human surface distance seen.
+        Models whose ``advance`` is one compiled call override it to skip the argument
+        preparation per call (a mixed crowd calls its models once per substep).
+        """
+        min_dist = np.full(state.batch_size, np.inf)
+
+        def run() -> None:
+            np.minimum(min_dist, self.advance(state, n_substeps, dt, obstacles, drive, robot,
+                                              recorder), out=min_dist)
+
+        return run, min_dist
+
     @abstractmethod
     def advance(
         self,
@@ -125,6 +144,25 @@ class MotionModel(ABC):
             [B] smallest robot-human surface distance (m) after any substep (negative
             when overlapping; +inf without a robot or humans).
         """
+
+
+class SteppedModel(MotionModel):
+    """A model whose ``advance`` is its :meth:`stepper` run once (one compiled call)."""
+
+    @abstractmethod
+    def stepper(self, state: CrowdState, n_substeps: int, dt: float,
+                obstacles: PackedObstacles, drive: Drive | None = None,
+                robot: RobotState | None = None, recorder: Recorder | None = None
+                ) -> tuple[Callable[[], None], np.ndarray]:
+        """See :meth:`MotionModel.stepper`."""
+
+    def advance(self, state: CrowdState, n_substeps: int, dt: float,
+                obstacles: PackedObstacles, drive: Drive | None = None,
+                robot: RobotState | None = None, recorder: Recorder | None = None
+                ) -> np.ndarray:
+        run, min_dist = self.stepper(state, n_substeps, dt, obstacles, drive, robot, recorder)
+        run()
+        return min_dist
 
 
 def resolve_params(

@@ -50,13 +50,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import partial
 
 import numba as nb
 import numpy as np
 
 from socialzoo.sim.force_models import kernel_io
 from socialzoo.sim.forces import chunk_bounds
-from socialzoo.sim.models import MotionModel, register_model, resolve_params
+from socialzoo.sim.models import SteppedModel, register_model, resolve_params
 from socialzoo.sim.obstacles import PackedObstacles, pack_obstacles
 from socialzoo.sim.orca_kernels import (
     keep_alive,
@@ -362,7 +363,7 @@ def orca_velocity(position, velocity, pref_velocity, radius, max_speed, others_p
 
 
 @register_model("orca")
-class OrcaModel(MotionModel):
+class OrcaModel(SteppedModel):
     """ORCA (RVO2) humans; see the module docstring for the step and the options."""
 
     defaults = ORCA_DEFAULTS
@@ -377,13 +378,12 @@ class OrcaModel(MotionModel):
 
             self._rvo2 = Rvo2Crowds(self.params)  # raises ImportError without pyrvo
 
-    def advance(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
+    def stepper(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
                 recorder=None):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
         if self._rvo2 is not None:
-            self._rvo2.advance(state, int(n_substeps), float(dt), obstacles, drive, robot,
-                               has_robot, recorder, min_dist)
-            return min_dist
+            return partial(self._rvo2.advance, state, int(n_substeps), float(dt), obstacles,
+                           drive, robot, has_robot, recorder, min_dist), min_dist
         p = self.params
         ob = orca_obstacles(obstacles)
         chunks = thread_chunks(state.batch_size)
@@ -399,10 +399,9 @@ class OrcaModel(MotionModel):
             recorder.angular_velocity,
         )
         if chunks > 1:
-            orca_advance_parallel(chunks, *args)
-        else:  # the serial kernel is the chunk kernel itself (one compiled entry less)
-            _orca_chunk(0, state.batch_size, *args)
-        return min_dist
+            return partial(orca_advance_parallel, chunks, *args), min_dist
+        # the serial kernel is the chunk kernel itself (one compiled entry less)
+        return partial(_orca_chunk, 0, state.batch_size, *args), min_dist
 
     def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
                         v_max: np.ndarray) -> np.ndarray:
