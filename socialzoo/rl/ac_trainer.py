@@ -37,20 +37,11 @@ import numpy as np
 import torch
 
 from socialzoo.io import atomic_write_text
-from socialzoo.machine import StealMeter
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
 from socialzoo.rl.fused import flush_denormals
-from socialzoo.rl.trainer import (
-    RunLog,
-    TrainSettings,
-    _config_diff,
-    _jsonable,
-    _plain,
-    _write_csv,
-    summarize,
-)
+from socialzoo.rl.trainer import RunBase, RunLog, TrainSettings, _plain, _write_csv, summarize
 
 
 def _demonstrations(settings: TrainSettings, indices: list[int]) -> list[EpisodeData]:
@@ -59,7 +50,7 @@ def _demonstrations(settings: TrainSettings, indices: list[int]) -> list[Episode
                               il.slots, il.demonstrator)
 
 
-class ActorCriticTrainer:
+class ActorCriticTrainer(RunBase):
     """One ``lstm_rl`` training run (see the module docstring)."""
 
     def __init__(self, settings: TrainSettings, run_dir: str | Path,
@@ -110,19 +101,7 @@ class ActorCriticTrainer:
         return payload
 
     def _restore(self, data: dict) -> None:
-        saved = data.get("config")
-        if saved is not None:
-            diff = _config_diff(saved, self.config, ignore=("resume", "train.episodes",
-                                                            "progress", "tensorboard"))
-            if diff:
-                raise ValueError("resume=true with options that differ from the checkpoint's: "
-                                 + "; ".join(diff))
-        if data["network"] != self.s.network_spec():
-            raise ValueError(f"checkpoint network {data['network']} differs from this run's "
-                             f"{self.s.network_spec()}")
-        tr = data.get("training")
-        if tr is None:
-            raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
+        tr = self._training_state(data)
         self.learner.load_state_dict(tr["learner"])
         self.episode = int(data["episode"])
         self.best_return = float(tr["best_return"])
@@ -248,29 +227,8 @@ class ActorCriticTrainer:
         return {"checkpoint": "best.pt", "checkpoint_episode": best["episode"],
                 **summarize(rollout.episodes)}
 
-    def run(self, resume: bool = False) -> dict:
-        """Train (or continue with ``resume``); returns the final summary."""
-        from socialzoo.sim import set_sim_threads, substep
-
-        sim_threads = substep._SIM_THREADS
-        set_sim_threads(1)
-        torch.set_num_threads(self.s.train.threads)
-        try:
-            return self._run(resume)
-        finally:
-            set_sim_threads(sim_threads)
-
-    def _run(self, resume: bool) -> dict:
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        t_start = time.perf_counter()
-        steal = StealMeter()
+    def _train(self, resumed: bool) -> dict:
         last = self.ckpt_dir / "last.pt"
-        resumed = False
-        if resume and last.exists():
-            self._restore(load_checkpoint(last))
-            resumed = True
-        elif (self.ckpt_dir / "best.pt").exists():
-            (self.ckpt_dir / "best.pt").unlink()
         log = RunLog(self.run_dir, self.episode, self.tensorboard)
         try:
             if not resumed:
@@ -286,16 +244,6 @@ class ActorCriticTrainer:
             save_checkpoint(last, self._payload(training=True))
             if not (self.ckpt_dir / "best.pt").exists():
                 save_checkpoint(self.ckpt_dir / "best.pt", self._payload(training=False))
-            final = self._final_eval()
+            return self._final_eval()
         finally:
             log.close()
-        self.timings["total_this_session"] = time.perf_counter() - t_start
-        self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
-        summary = {"policy": self.s.policy, "episodes": self.episode,
-                   "best_validation_return": None if self.best_episode is None
-                   else self.best_return,
-                   "best_episode": self.best_episode, "final_evaluation": final,
-                   "timings_s": self.timings}
-        atomic_write_text(self.run_dir / "summary.json",
-                          json.dumps(_jsonable(summary), indent=2))
-        return summary

@@ -279,7 +279,78 @@ def summarize(rows: list[dict]) -> dict:
 # ------------------------------------------------------------------------------------------
 
 
-class Trainer:
+class RunBase:
+    """What every training run shares: the run directory, resuming, the final summary.
+
+    Subclasses set ``s`` (:class:`TrainSettings`), ``run_dir``, ``ckpt_dir``, ``config``,
+    ``timings``, ``episode``, ``best_return`` and ``best_episode``, and implement
+    ``_restore(data)`` and ``_train(resumed) -> final evaluation``.
+    """
+
+    s: TrainSettings
+
+    def run(self, resume: bool = False) -> dict:
+        """Train (or continue with ``resume``); returns the final summary.
+
+        The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
+        torch with ``train.threads``: a numba thread pool beside the optimizer competes
+        for the same cores, and starting it resets the OpenMP thread count torch uses.
+        """
+        from socialzoo.sim import set_sim_threads, substep
+
+        sim_threads = substep._SIM_THREADS
+        set_sim_threads(1)
+        torch.set_num_threads(self.s.train.threads)
+        try:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            t_start = time.perf_counter()
+            steal = StealMeter()
+            last = self.ckpt_dir / "last.pt"
+            resumed = False
+            if resume and last.exists():
+                self._restore(load_checkpoint(last))
+                resumed = True
+            elif (self.ckpt_dir / "best.pt").exists():  # a fresh run: no stale best.pt
+                (self.ckpt_dir / "best.pt").unlink()
+            final = self._train(resumed)
+            self.timings["total_this_session"] = time.perf_counter() - t_start
+            self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
+            summary = {"policy": self.s.policy, "episodes": self.episode,
+                       "best_validation_return": None if self.best_episode is None
+                       else self.best_return,
+                       "best_episode": self.best_episode, "final_evaluation": final,
+                       "timings_s": self.timings}
+            atomic_write_text(self.run_dir / "summary.json",
+                              json.dumps(_jsonable(summary), indent=2))
+            return summary
+        finally:
+            set_sim_threads(sim_threads)
+
+    def _training_state(self, data: dict) -> dict:
+        """The resume state of a ``last.pt`` after checking it belongs to this run."""
+        saved = data.get("config")
+        if saved is not None:
+            diff = _config_diff(saved, self.config, ignore=("resume", "train.episodes",
+                                                            "progress", "tensorboard"))
+            if diff:
+                raise ValueError("resume=true with options that differ from the checkpoint's: "
+                                 + "; ".join(diff))
+        if data["network"] != self.s.network_spec():
+            raise ValueError(f"checkpoint network {data['network']} differs from this run's "
+                             f"{self.s.network_spec()}")
+        tr = data.get("training")
+        if tr is None:
+            raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
+        return tr
+
+    def _restore(self, data: dict) -> None:
+        raise NotImplementedError
+
+    def _train(self, resumed: bool) -> dict:
+        raise NotImplementedError
+
+
+class Trainer(RunBase):
     """One training run (see the module docstring)."""
 
     def __init__(self, settings: TrainSettings, run_dir: str | Path,
@@ -368,19 +439,7 @@ class Trainer:
         save_checkpoint(self.ckpt_dir / "last.pt", self._payload(training=True))
 
     def _restore(self, data: dict) -> None:
-        saved = data.get("config")
-        if saved is not None:
-            diff = _config_diff(saved, self.config, ignore=("resume", "train.episodes",
-                                                            "progress", "tensorboard"))
-            if diff:
-                raise ValueError("resume=true with options that differ from the checkpoint's: "
-                                 + "; ".join(diff))
-        if data["network"] != self.s.network_spec():
-            raise ValueError(f"checkpoint network {data['network']} differs from this run's "
-                             f"{self.s.network_spec()}")
-        tr = data.get("training")
-        if tr is None:
-            raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
+        tr = self._training_state(data)
         self.network.load_state_dict(data["weights"])
         self.loss.target_network.load_state_dict(tr["target_weights"])
         self.memory.load_state_dict(tr["memory"])
@@ -503,34 +562,7 @@ class Trainer:
                 payload["validation"] = {"episode": tag, **summary}
                 save_checkpoint(self.ckpt_dir / "best.pt", payload)
 
-    def run(self, resume: bool = False) -> dict:
-        """Train (or continue with ``resume``); returns the final summary.
-
-        The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
-        torch with ``train.threads``: a numba thread pool beside the optimizer competes
-        for the same cores, and starting it resets the OpenMP thread count torch uses.
-        """
-        from socialzoo.sim import set_sim_threads, substep
-
-        sim_threads = substep._SIM_THREADS
-        set_sim_threads(1)
-        torch.set_num_threads(self.s.train.threads)
-        try:
-            return self._run(resume)
-        finally:
-            set_sim_threads(sim_threads)
-
-    def _run(self, resume: bool) -> dict:
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        t_start = time.perf_counter()
-        steal = StealMeter()
-        last = self.ckpt_dir / "last.pt"
-        resumed = False
-        if resume and last.exists():
-            self._restore(load_checkpoint(last))
-            resumed = True
-        elif (self.ckpt_dir / "best.pt").exists():  # a fresh run: no stale best of an old one
-            (self.ckpt_dir / "best.pt").unlink()
+    def _train(self, resumed: bool) -> dict:
         spec = self._spec()
         collector = ProcessCollector(spec) if self.s.train.collector == "process" \
             else InlineCollector(spec)
@@ -551,20 +583,10 @@ class Trainer:
             self.save_last()
             if not (self.ckpt_dir / "best.pt").exists():
                 save_checkpoint(self.ckpt_dir / "best.pt", self._payload(training=False))
-            final = self._final_eval(collector)
+            return self._final_eval(collector)
         finally:
             log.close()
             collector.close()
-        self.timings["total_this_session"] = time.perf_counter() - t_start
-        self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
-        summary = {"policy": self.s.policy, "episodes": self.episode,
-                   "best_validation_return": None if self.best_episode is None
-                   else self.best_return,
-                   "best_episode": self.best_episode, "final_evaluation": final,
-                   "timings_s": self.timings}
-        atomic_write_text(self.run_dir / "summary.json",
-                          json.dumps(_jsonable(summary), indent=2))
-        return summary
 
     def _final_eval(self, collector) -> dict:
         if not self.test_seeds:
