@@ -6,6 +6,7 @@
     python train.py policy=lstm_rl_value      # value-based LSTM-RL (the reference's software)
     python train.py --multirun policy=cadrl,sarl human_model=sfm,hsfm scenario=cc,pt,hs
     python train.py resume=true                              # continue the run in its dir
+    python train.py +experiment=learned_humans               # a learned crowd (MAPPO)
 
 Writes into the run directory (``hydra.run.dir``, default
 ``runs/train/<policy>_<scenario>_<model>_n<humans>_s<seed>``): ``config.yaml`` (resolved),
@@ -71,6 +72,15 @@ def settings_from_config(cfg: DictConfig) -> TrainSettings:
 @hydra.main(version_base=None, config_path="conf", config_name="train")
 def main(cfg: DictConfig) -> None:
     run_dir = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
+    if cfg.get("mappo") is not None:  # +experiment=learned_humans: socialzoo.rl.human_trainer
+        from socialzoo.rl.human_trainer import train_from_config
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+        summary = train_from_config(cfg, run_dir)
+        log.info("%s: learned crowd, %d iterations; final evaluation %s", run_dir,
+                 summary["iterations"], summary["final_evaluation"])
+        return
     settings = settings_from_config(cfg)
     settings.validate()
     run_dir.mkdir(parents=True, exist_ok=True)

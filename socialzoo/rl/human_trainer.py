@@ -1,0 +1,405 @@
+"""Training a learned crowd: multi-agent PPO for the ``human`` group (MAPPO / IPPO).
+
+:class:`HumanTrainer` runs ``python train.py +experiment=learned_humans``: a torchrl
+``Collector`` steps ``n_envs`` crowds together (:class:`~socialzoo.envs.torchrl_humans.
+HumanGroupEnv`, every human an agent, the robot absent or driven by a robot policy), each
+iteration collects ``steps_per_batch`` steps of every env, computes GAE advantages and
+runs ``epochs`` epochs of ``ClipPPOLoss`` (Adam, minibatches of ``minibatch_size`` env
+steps, every human of them) on the shared actor and the critic (:mod:`socialzoo.rl.mappo`).
+
+Run directory: ``iterations.csv`` (per iteration: frames, mean human reward per step,
+episodes finished, their human success rate and return, losses, frames/s),
+``checkpoints/last.pt`` (with the optimizer, the critic, the iteration and the RNG state:
+``resume=true`` continues from it; the crowds restart their episodes), ``checkpoints/best.pt``
+(best moving success rate, then return) and ``summary.json`` (a final greedy evaluation of
+``best.pt``: human success, arrival, time to goal, collisions over ``eval_episodes``
+episodes). Both checkpoints load as ``EnvConfig(human_policy="learned",
+human_checkpoint=PATH)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torchrl.collectors import Collector
+
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.torchrl_humans import HumanGroupEnv
+from socialzoo.io import atomic_write_text
+from socialzoo.policies.learned_human import human_features, intent_from_action
+from socialzoo.rl.mappo import (
+    CRITICS,
+    actor_from_checkpoint,
+    advantages,
+    build_actor,
+    build_critic,
+    build_loss,
+    load_human_checkpoint,
+    save_human_checkpoint,
+)
+
+CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
+              "episode_return", "loss_objective", "loss_critic", "entropy", "fps")
+
+
+@dataclass
+class HumanTrainSettings:
+    """A learned-crowd training run (the ``mappo`` section of the train config).
+
+    Attributes:
+        env: the training env (``robot=False`` for a crowd alone); its ``human_reward``
+            is what the humans learn.
+        seed: slot b of the training envs starts with seed + b; evaluation uses
+            seed + 1_000_000 + k.
+        n_envs: crowds stepped together.  steps_per_batch: steps of each per iteration.
+        iterations: PPO iterations.  epochs: passes over each batch.
+        minibatch_size: env steps per minibatch (each with all its humans).
+        lr: Adam learning rate.  gamma: discount per step (0.25 s).  gae_lambda: GAE λ.
+        clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: PPO's.
+        critic: "mappo" (centralised) or "ippo" (decentralised).
+        hidden: MLP widths of actor and critic.  n_neighbors: neighbour slots per human.
+        robot_policy: robot policy name (``socialzoo.policies.make_policy``) when
+            ``env.robot``; robot_policy_params: its options.
+        checkpoint_interval: iterations between ``last.pt`` writes.
+        eval_episodes: greedy episodes of ``best.pt`` in the final evaluation.
+        threads: torch threads.
+    """
+
+    env: EnvConfig
+    seed: int = 0
+    n_envs: int = 16
+    steps_per_batch: int = 64
+    iterations: int = 300
+    epochs: int = 4
+    minibatch_size: int = 256
+    lr: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 1e-3
+    critic_coeff: float = 1.0
+    max_grad_norm: float = 1.0
+    critic: str = "mappo"
+    hidden: Sequence[int] = (128, 128)
+    n_neighbors: int = 4
+    robot_policy: str | None = None
+    robot_policy_params: Mapping[str, Any] = field(default_factory=dict)
+    checkpoint_interval: int = 10
+    eval_episodes: int = 100
+    threads: int = 1
+
+    def validate(self) -> None:
+        """ValueError naming the first bad option."""
+        for name in ("n_envs", "steps_per_batch", "iterations", "epochs", "minibatch_size",
+                     "n_neighbors", "checkpoint_interval", "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"mappo.{name} must be an integer >= 1, got {value!r}")
+        if isinstance(self.eval_episodes, bool) or not isinstance(self.eval_episodes, int) \
+                or self.eval_episodes < 0:
+            raise ValueError(f"mappo.eval_episodes must be an integer >= 0, got "
+                             f"{self.eval_episodes!r}")
+        for name in ("lr", "clip_epsilon", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"mappo.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ValueError(f"mappo.{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if self.critic not in CRITICS:
+            raise ValueError(f"mappo.critic must be one of {CRITICS}, got {self.critic!r}")
+        if self.env.n_humans < 1:
+            raise ValueError(f"learned humans need n_humans >= 1, got {self.env.n_humans}")
+        if self.env.robot and not self.robot_policy:
+            raise ValueError("env.robot is true: set mappo.robot_policy (e.g. orca, ssp) or "
+                             "env.robot=false")
+        if not self.env.robot and self.robot_policy:
+            raise ValueError(f"mappo.robot_policy={self.robot_policy!r} but env.robot is false")
+
+
+def _robot_policy(s: HumanTrainSettings):
+    if not s.env.robot:
+        return None
+    from socialzoo.policies import make_policy
+
+    policy = make_policy(s.robot_policy, **dict(s.robot_policy_params))
+    policy.reset(s.env)
+    return policy
+
+
+class HumanTrainer:
+    """One learned-crowd training run (see the module docstring)."""
+
+    def __init__(self, settings: HumanTrainSettings, run_dir: str | Path,
+                 config: Mapping[str, Any] | None = None, progress: bool = False) -> None:
+        settings.validate()
+        self.s = settings
+        self.run_dir = Path(run_dir)
+        self.config = dict(config or {})
+        self.progress = progress
+        s = settings
+        self.n_agents = s.env.n_humans
+        torch.manual_seed(s.seed)
+        self.actor = build_actor(self.n_agents, s.n_neighbors, s.hidden)
+        self.critic = build_critic(self.n_agents, s.n_neighbors, s.hidden, s.critic)
+        self.loss = build_loss(self.actor, self.critic, gamma=s.gamma, lmbda=s.gae_lambda,
+                               clip_epsilon=s.clip_epsilon, entropy_coeff=s.entropy_coeff,
+                               critic_coeff=s.critic_coeff)
+        self.optim = torch.optim.Adam(self.loss.parameters(), lr=s.lr)
+        self.iteration = 0
+        self.frames = 0
+        self.best = (-math.inf, -math.inf)
+        self.history: list[dict[str, float]] = []
+
+    # -- checkpoints ------------------------------------------------------------------------
+
+    def _actor_mlp(self):
+        return self.actor.module[0].module[0]  # ProbabilisticActor -> TDModule -> Sequential
+
+    def _save(self, name: str, training: bool) -> Path:
+        path = self.run_dir / "checkpoints" / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        payload: dict[str, Any] = {
+            "env": _plain(dataclasses.asdict(self.s.env)), "config": _plain(self.config),
+            "episode": self.iteration, "validation": self.history[-1] if self.history else None,
+            "critic": self.s.critic, "training": None,
+        }
+        if training:
+            payload["training"] = {
+                "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                "optimizer": self.optim.state_dict(), "iteration": self.iteration,
+                "frames": self.frames, "best": list(self.best), "history": self.history,
+                "torch_rng": torch.get_rng_state(),
+            }
+        save_human_checkpoint(path, self._actor_mlp().state_dict(),
+                              n_neighbors=self.s.n_neighbors, hidden=self.s.hidden,
+                              n_agents=self.n_agents, payload=payload)
+        return path
+
+    def _resume(self) -> None:
+        path = self.run_dir / "checkpoints" / "last.pt"
+        data = load_human_checkpoint(path)
+        state = data.get("training")
+        if not state:
+            raise ValueError(f"{str(path)!r} holds no training state to resume from")
+        dims = data["network"]["dims"]
+        mine = {"n_neighbors": self.s.n_neighbors, "hidden": list(self.s.hidden),
+                "n_agents": self.n_agents}
+        if dims != mine or data.get("critic") != self.s.critic:
+            raise ValueError(f"cannot resume {str(path)!r}: it was trained with {dims} and "
+                             f"critic {data.get('critic')!r}, this run has {mine} and "
+                             f"{self.s.critic!r}")
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.optim.load_state_dict(state["optimizer"])
+        self.iteration, self.frames = int(state["iteration"]), int(state["frames"])
+        self.best = tuple(state["best"])
+        self.history = list(state["history"])
+        torch.set_rng_state(state["torch_rng"])
+
+    # -- training ---------------------------------------------------------------------------
+
+    def run(self, resume: bool = False) -> dict[str, Any]:
+        """Train (continuing from ``last.pt`` with ``resume``), evaluate, write the summary."""
+        s = self.s
+        torch.set_num_threads(s.threads)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        if resume and (self.run_dir / "checkpoints" / "last.pt").is_file():
+            self._resume()
+        env = HumanGroupEnv(s.env, batch_size=s.n_envs, seed=s.seed + 1000 * self.iteration,
+                            n_neighbors=s.n_neighbors, robot_policy=_robot_policy(s))
+        frames = s.n_envs * s.steps_per_batch
+        remaining = s.iterations - self.iteration
+        start = time.perf_counter()
+        if remaining > 0:
+            collector = Collector(env, self.actor, frames_per_batch=frames,
+                                  total_frames=frames * remaining,
+                                  auto_register_policy_transforms=False)
+            returns = torch.zeros(s.n_envs, self.n_agents)
+            recent: deque = deque(maxlen=max(50, s.n_envs))
+            last = time.perf_counter()
+            for batch in collector:
+                row = self._statistics(batch, returns, recent)
+                losses = self._update(batch)
+                collector.update_policy_weights_()
+                self.iteration += 1
+                self.frames += frames
+                now = time.perf_counter()
+                row.update(losses, iteration=self.iteration, frames=self.frames,
+                           fps=frames / max(now - last, 1e-9))
+                last = now
+                self.history.append(row)
+                self._append_csv(row)
+                score = (row["success"], row["episode_return"])
+                if row["episodes"] and not any(map(math.isnan, score)) and score > self.best:
+                    self.best = score
+                    self._save("best.pt", training=False)
+                if self.iteration % s.checkpoint_interval == 0 or self.iteration == s.iterations:
+                    self._save("last.pt", training=True)
+                if self.progress:
+                    print(f"iter {self.iteration}/{s.iterations} reward/step "
+                          f"{row['reward_per_step']:.3f} success {row['success']:.2f} "
+                          f"({row['episodes']:.0f} eps) {row['fps']:.0f} fps", flush=True)
+            collector.shutdown()
+        if not (self.run_dir / "checkpoints" / "best.pt").is_file():
+            self._save("best.pt", training=False)
+        self._save("last.pt", training=True)
+        wall = time.perf_counter() - start
+        evaluation = evaluate_crowd(self.run_dir / "checkpoints" / "best.pt", s.env,
+                                    s.eval_episodes, s.seed + 1_000_000, s.n_envs,
+                                    robot_policy=_robot_policy(s)) if s.eval_episodes else {}
+        summary = {"iterations": self.iteration, "frames": self.frames, "wall_time_s": wall,
+                   "best": list(self.best), "final_evaluation": evaluation}
+        atomic_write_text(self.run_dir / "summary.json", json.dumps(_plain(summary), indent=2))
+        return summary
+
+    def _statistics(self, batch, returns: torch.Tensor, recent: deque) -> dict[str, float]:
+        """Per-iteration numbers; ``returns`` [B, N] carries the running episode returns
+        across batches and ``recent`` the last finished episodes (success, arrival, return)."""
+        reward = batch.get(("next", "human", "reward"))[..., 0]  # [B, T, N]
+        done = batch.get(("next", "done"))[..., 0]  # [B, T]
+        success = batch.get(("next", "human", "success"))[..., 0]
+        arrived = batch.get(("next", "human", "arrived"))[..., 0]
+        for t in range(reward.shape[1]):  # over time only: vectorised over envs and humans
+            returns += reward[:, t]
+            ended = done[:, t]
+            if ended.any():
+                for b in torch.nonzero(ended).flatten().tolist():
+                    recent.append((float(success[b, t].mean()), float(arrived[b, t].mean()),
+                                   float(returns[b].mean())))
+                returns[ended] = 0.0
+        finished = int(done.sum())
+        stats = np.array(recent) if recent else np.full((1, 3), np.nan)
+        return {"reward_per_step": float(reward.mean()), "episodes": float(finished),
+                "success": float(stats[:, 0].mean()), "arrival": float(stats[:, 1].mean()),
+                "episode_return": float(stats[:, 2].mean())}
+
+    def _update(self, batch) -> dict[str, float]:
+        s = self.s
+        advantages(self.loss, batch)
+        flat = batch.reshape(-1)
+        n = flat.shape[0]
+        size = min(s.minibatch_size, n)
+        totals = {"loss_objective": 0.0, "loss_critic": 0.0, "entropy": 0.0}
+        count = 0
+        for _ in range(s.epochs):
+            order = torch.randperm(n)
+            for i in range(0, n - size + 1, size):
+                out = self.loss(flat[order[i:i + size]])
+                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                self.optim.zero_grad()
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(self.loss.parameters(), s.max_grad_norm)
+                self.optim.step()
+                for key in totals:
+                    totals[key] += float(out[key].detach())
+                count += 1
+        return {k: v / max(count, 1) for k, v in totals.items()}
+
+    def _append_csv(self, row: dict[str, float]) -> None:
+        path = self.run_dir / "iterations.csv"
+        new = not path.is_file() or row["iteration"] == 1
+        with open(path, "w" if new else "a", encoding="utf-8") as f:
+            if new:
+                f.write(",".join(CSV_FIELDS) + "\n")
+            f.write(",".join(f"{row.get(k, math.nan):.6g}" for k in CSV_FIELDS) + "\n")
+
+
+@torch.no_grad()
+def evaluate_crowd(checkpoint: str | Path, env_config: EnvConfig, episodes: int, seed: int,
+                   slots: int = 16, robot_policy=None) -> dict[str, float]:
+    """Greedy evaluation of a learned crowd: ``episodes`` episodes (seeds seed + k) in the
+    training env, ``slots`` at a time. Returns the mean human success, arrival, time to
+    goal (s, over arrived humans), the fraction of humans that collided and the number of
+    episodes."""
+    actor, k_neighbors = actor_from_checkpoint(load_human_checkpoint(checkpoint))
+    rows: list[tuple[float, float, float, float]] = []
+    for first in range(0, episodes, slots):
+        count = min(slots, episodes - first)
+        env = HumanGroupEnv(env_config, batch_size=count, seed=seed + first,
+                            n_neighbors=k_neighbors, robot_policy=robot_policy)
+        env.reset()
+        core = env.core
+        finished = np.zeros(count, dtype=bool)
+        given = np.ones((count, env_config.n_humans), dtype=bool)
+        while not finished.all():
+            own, seen, others = core.human_observation(dtype=np.float32)
+            own_t = torch.from_numpy(own)
+            feats = human_features(own_t, torch.from_numpy(seen), torch.from_numpy(others),
+                                   k_neighbors)
+            intent = intent_from_action(actor(feats), own_t).double().numpy()
+            result = core.step(env._robot_actions(), intent, given)
+            for b in np.flatnonzero((result.terminated | result.truncated) & ~finished):
+                arrived, hit = core.arrived[b], core.human_collided[b]
+                times = core.arrival_time[b][arrived]
+                rows.append((float(np.mean(arrived & ~hit)), float(np.mean(arrived)),
+                             float(times.mean()) if times.size else math.nan,
+                             float(np.mean(hit))))
+                finished[b] = True
+            for b in np.flatnonzero(core.needs_reset):
+                core.reset(int(b))  # finished slots idle on a fresh episode
+    table = np.array(rows) if rows else np.full((1, 4), np.nan)
+    ttg = table[:, 2][np.isfinite(table[:, 2])]
+    return {"episodes": float(len(rows)), "human_success": float(np.nanmean(table[:, 0])),
+            "human_arrival": float(np.nanmean(table[:, 1])),
+            "human_time_to_goal": float(ttg.mean()) if ttg.size else math.nan,
+            "humans_collided": float(np.nanmean(table[:, 3]))}
+
+
+def settings_from_config(cfg) -> HumanTrainSettings:
+    """HumanTrainSettings of a resolved ``train.py +experiment=learned_humans`` config
+    (its ``mappo`` section, the scenario / human_model groups, ``n_humans``, ``seed`` and
+    ``env``); ValueError naming an unknown option."""
+    from omegaconf import OmegaConf
+
+    env_options = OmegaConf.to_container(cfg.env, resolve=True)
+    env = EnvConfig.from_kwargs(**{
+        "scenario": cfg.scenario.name,
+        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
+        "human_model": cfg.human_model.name,
+        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
+        "n_humans": cfg.n_humans, **env_options})
+    options = OmegaConf.to_container(cfg.mappo, resolve=True)
+    known = {f.name for f in dataclasses.fields(HumanTrainSettings)} - {"env", "seed"}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ValueError(f"unknown mappo option(s) {unknown}; valid: {sorted(known)}")
+    if "hidden" in options:
+        options["hidden"] = tuple(options["hidden"])
+    settings = HumanTrainSettings(env=env, seed=int(cfg.seed), **options)
+    settings.validate()
+    return settings
+
+
+def train_from_config(cfg, run_dir: str | Path) -> dict[str, Any]:
+    """``train.py``'s learned-humans branch: build, train (``cfg.resume``), summarise."""
+    from omegaconf import OmegaConf
+
+    settings = settings_from_config(cfg)
+    trainer = HumanTrainer(settings, run_dir, config=OmegaConf.to_container(cfg, resolve=True),
+                           progress=bool(cfg.progress))
+    return trainer.run(resume=bool(cfg.resume))
+
+
+def _plain(value: Any) -> Any:
+    """Plain Python values (dicts, lists, numbers, strings) for checkpoints and JSON."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+__all__ = ["HumanTrainSettings", "HumanTrainer", "evaluate_crowd", "settings_from_config",
+           "train_from_config"]
