@@ -1,0 +1,33 @@
+"""The pretrained policies shipped under checkpoints/ load and act at any crowd size."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from socialzoo.envs import EnvConfig, SocialNavCore
+from socialzoo.policies import make_policy
+from socialzoo.rl.checkpoint import load_checkpoint
+
+SHIPPED = sorted((Path(__file__).resolve().parents[1] / "checkpoints").glob("*/best.pt"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.parent.name for p in SHIPPED])
+def test_shipped_checkpoint_loads_and_acts(path):
+    assert (path.parent / "MODEL_CARD.md").is_file()
+    data = load_checkpoint(path)
+    policy = make_policy(data["policy"], checkpoint=str(path))
+    config = EnvConfig(scenario="cc", human_model="hsfm", n_humans=12,
+                       action_type="discrete" if data["policy"] != "lstm_rl" else "continuous")
+    core = SocialNavCore(config, batch_size=1)
+    core.reset(0, seed=1000)
+    if hasattr(policy, "bind"):
+        policy.bind(core)
+    policy.reset(config)
+    robot, humans = core.robot_observation()
+    action = np.asarray(policy.act({"robot": robot[0], "humans": humans[0]}))
+    assert np.all(np.isfinite(action))
+
+
+def test_some_policy_is_shipped():
+    assert SHIPPED, "no pretrained policy under checkpoints/"
