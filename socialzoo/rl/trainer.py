@@ -27,6 +27,7 @@ continues from ``last.pt`` to the same numbers as an uninterrupted run.
 
 from __future__ import annotations
 
+import abc
 import csv
 import dataclasses
 import functools
@@ -279,7 +280,7 @@ def summarize(rows: list[dict]) -> dict:
 # ------------------------------------------------------------------------------------------
 
 
-class RunBase:
+class RunBase(abc.ABC):
     """What every training run shares: the run directory, resuming, the final summary.
 
     Subclasses set ``s`` (:class:`TrainSettings`), ``run_dir``, ``ckpt_dir``, ``config``,
@@ -343,11 +344,13 @@ class RunBase:
             raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
         return tr
 
+    @abc.abstractmethod
     def _restore(self, data: dict) -> None:
-        raise NotImplementedError
+        """Load the resume state of a checked ``last.pt``."""
 
+    @abc.abstractmethod
     def _train(self, resumed: bool) -> dict:
-        raise NotImplementedError
+        """Imitation (unless resumed) and RL; returns the final evaluation summary."""
 
 
 class Trainer(RunBase):
