@@ -86,11 +86,7 @@ class ActorCriticTrainer(RunBase):
     # -- checkpoints -----------------------------------------------------------------------
 
     def _payload(self, training: bool) -> dict:
-        payload = {"policy": self.s.policy, "network": self.s.network_spec(),
-                   "weights": {k: v.clone() for k, v in self.network.state_dict().items()},
-                   "env": _plain(self.s.to_dict()["env"]), "config": self.config,
-                   "episode": self.episode, "validation": self.last_validation,
-                   "training": None}
+        payload = self._checkpoint_payload()
         if training:
             payload["training"] = {"learner": self.learner.state_dict(),
                                    "best_return": self.best_return,

@@ -344,6 +344,14 @@ class RunBase(abc.ABC):
             raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
         return tr
 
+    def _checkpoint_payload(self) -> dict:
+        """The checkpoint fields every run writes (``training`` filled in by ``last.pt``)."""
+        return {"policy": self.s.policy, "network": self.s.network_spec(),
+                "weights": {k: v.clone() for k, v in self.network.state_dict().items()},
+                "env": _plain(dataclasses.asdict(self.s.env)), "config": self.config,
+                "episode": self.episode, "validation": self.last_validation,
+                "training": None}
+
     @abc.abstractmethod
     def _restore(self, data: dict) -> None:
         """Load the resume state of a checked ``last.pt``."""
@@ -419,11 +427,7 @@ class Trainer(RunBase):
         return TensorDict(data, batch_size=[t])
 
     def _payload(self, training: bool) -> dict:
-        payload = {"policy": self.s.policy, "network": self.s.network_spec(),
-                   "weights": {k: v.clone() for k, v in self.network.state_dict().items()},
-                   "env": _plain(dataclasses.asdict(self.s.env)), "config": self.config,
-                   "episode": self.episode, "validation": self.last_validation,
-                   "training": None}
+        payload = self._checkpoint_payload()
         if training:
             payload["training"] = {
                 "optimizer": self.optimizer.state_dict() if self.optimizer else None,
