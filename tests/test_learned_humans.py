@@ -270,3 +270,38 @@ def test_crowd_metrics_by_hand():
     assert with_robot["human_success"] == 0.0 and with_robot["human_robot_min_distance"] < 0
     delta = crowd_disturbance([with_robot], [m])
     assert delta["human_success_delta"] == -0.5
+
+
+# -- a trained (look-ahead) robot among learned humans ----------------------------------------
+
+
+@pytest.mark.parametrize("predictor", ["constant_velocity", "model"])
+def test_lookahead_robot_drives_all_slots_in_one_pass(predictor):
+    from socialzoo.policies.learned import SARLPolicy
+    from socialzoo.policies.sarl import SARLValueNet
+
+    torch.manual_seed(0)
+    config = EnvConfig(n_humans=3, **{**TINY, "robot": True})
+    policy = SARLPolicy(network=SARLValueNet(), predictor=predictor)
+    policy.reset(config)
+    env = HumanGroupEnv(config, batch_size=3, seed=5, robot_policy=policy)
+    env.reset()
+    robot, humans = env.core.robot_observation(dtype=np.float32)
+    batched = policy.act_batch(robot, humans, core=env.core)
+    # slot by slot: the same planner on each slot's own observation and prediction
+    nxt = (policy.predictor.from_core(env.core) if predictor == "model"
+           else policy.predictor.from_observation(humans.astype(np.float64)))
+    for b in range(3):
+        one = policy.planner.evaluate(robot[b:b + 1].astype(np.float64),
+                                      humans[b:b + 1].astype(np.float64),
+                                      nxt[0][b:b + 1], nxt[1][b:b + 1])
+        np.testing.assert_array_equal(batched[b], policy.planner.action_set[one.actions[0]])
+    assert batched.shape == (3, 2)
+    assert (np.linalg.norm(batched, axis=1) <= config.robot_v_max + 1e-9).all()
+    start = env.core.robot.position.copy()
+    rollout = env.rollout(4, break_when_any_done=False)
+    assert rollout[("next", "human", "reward")].shape == (3, 4, 3, 1)
+    assert not np.allclose(env.core.robot.position, start)  # the robot moved in every run
+    if predictor == "model":
+        with pytest.raises(ValueError, match="3 slots, got 2"):
+            policy.act_batch(robot[:2], humans[:2], core=env.core)

@@ -16,8 +16,10 @@ its own stream. Keys:
 
 The robot is absent (``config.robot`` False: every human has reached its first goal ends
 an episode) or driven by ``robot_policy`` (a :class:`socialzoo.policies.RobotPolicy`, e.g.
-``make_policy("orca")``), called once per slot and step; policies that need the env's
-own core (``bind``, the value-based look-ahead) are not supported here.
+``make_policy("orca")`` or a trained ``make_policy("sarl", checkpoint=...)``), through
+:meth:`~socialzoo.policies.RobotPolicy.act_batch` once per step for all B slots (the
+value-based look-ahead scores B x 81 candidates in one pass; with ``predictor="model"`` it
+reads this env's core, slot by slot).
 """
 
 from __future__ import annotations
@@ -50,9 +52,6 @@ class HumanGroupEnv(EnvBase):
                              "robot=False")
         if robot_policy is not None and not config.robot:
             raise ValueError("robot_policy given but config.robot is False (no robot)")
-        if robot_policy is not None and hasattr(robot_policy, "bind"):
-            raise ValueError(f"robot policy {robot_policy.name!r} needs the env's own core "
-                             "(bind); train learned humans against a baseline robot policy")
         if isinstance(n_neighbors, bool) or not isinstance(n_neighbors, int) or n_neighbors < 1:
             raise ValueError(f"n_neighbors must be an integer >= 1, got {n_neighbors!r}")
         super().__init__(batch_size=torch.Size([batch_size]))
@@ -122,9 +121,8 @@ class HumanGroupEnv(EnvBase):
         if self.robot_policy is None:
             return None
         robot, humans = self.core.robot_observation(dtype=np.float32)
-        return np.stack([np.asarray(self.robot_policy.act({"robot": robot[k], "humans": humans[k]}),
-                                    dtype=np.float64)
-                         for k in range(self.batch_size[0])])
+        return np.asarray(self.robot_policy.act_batch(robot, humans, core=self.core),
+                          dtype=np.float64)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get(("human", "action")).detach().float()

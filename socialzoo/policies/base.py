@@ -89,6 +89,16 @@ class RobotPolicy(ABC):
     def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         """The robot's action for its observation ``{"robot": [9], "humans": [N, 7]}``."""
 
+    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
+        """Actions [B, ...] for B observations ``robot`` [B, 9], ``humans`` [B, N, 7].
+
+        ``core`` is the batched env's :class:`~socialzoo.envs.core.SocialNavCore` (slot b
+        is observation b), for policies that read the simulator; the default calls
+        :meth:`act` once per slot, policies with a batched form override it.
+        """
+        return np.stack([np.asarray(self.act({"robot": robot[k], "humans": humans[k]}))
+                         for k in range(robot.shape[0])])
+
 
 def goal_velocity(robot: np.ndarray) -> np.ndarray:
     """Velocity [2] (m/s) straight to the goal at v_max, from the robot's own features."""

@@ -101,6 +101,32 @@ class LearnedValuePolicy(RobotPolicy):
             return np.int64(index)
         return self.planner.action_set[index].copy()
 
+    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
+        """Greedy actions of B slots in one look-ahead pass (B x 81 candidates).
+
+        With ``predictor="model"`` the humans' next states come from ``core`` (the batched
+        env's simulator, slot b = observation b), or from the bound core if none is given.
+        """
+        if self.planner is None:
+            raise RuntimeError("call reset(config) before act_batch()")
+        robot = np.asarray(robot, dtype=np.float64)
+        humans = np.asarray(humans, dtype=np.float64)
+        if self.predictor_name == "model":
+            core = core if core is not None else self._core
+            if core is None:
+                raise RuntimeError(f"policy {self.name!r} with predictor='model' needs the "
+                                   "env's core: pass core= or call policy.bind(env.core)")
+            if core.batch_size != robot.shape[0]:
+                raise ValueError(f"core has {core.batch_size} slots, got {robot.shape[0]} "
+                                 "observations")
+            nxt = self.predictor.from_core(core)
+        else:
+            nxt = self.predictor.from_observation(humans)
+        index = self.planner.evaluate(robot, humans, *nxt).actions
+        if self.config.action_type == "discrete":
+            return index.astype(np.int64)
+        return self.planner.action_set[index].copy()
+
     def value(self, observation: Mapping[str, np.ndarray]) -> float:
         """V(s) of the current joint state."""
         states = self._joint(observation)
