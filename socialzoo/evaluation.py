@@ -5,7 +5,9 @@ One *setting* (policy, scenario, human model, crowd size, noise, visibility) is 
 every policy faces the identical episodes. Results go to ``<run_dir>/episodes.csv`` (one
 row per episode: the setting, the seed, the outcome and every metric of
 :func:`socialzoo.metrics.episode_metrics`) and ``<run_dir>/summary.json`` (mean and 95 %
-CI per metric, :func:`socialzoo.metrics.aggregate`). Both are written atomically;
+CI per metric, :func:`socialzoo.metrics.aggregate`; under ``crowd`` the crowd's own metrics,
+:func:`socialzoo.crowd_metrics.aggregate_crowd`: human success, time to goal, human-human
+collisions, distances, path irregularity, with the robot present). Both are written atomically;
 ``episodes.csv`` is rewritten as episodes finish, so a killed run keeps what it finished
 and the same call later runs only the missing trials.
 """
@@ -26,12 +28,14 @@ from typing import Any
 
 import numpy as np
 
+from socialzoo.crowd_metrics import CROWD_METRICS, aggregate_crowd, crowd_metrics
 from socialzoo.io import atomic_write_text
 from socialzoo.metrics import METRIC_NAMES, aggregate
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
                    "human_model", "n_humans", "noise", "robot_visible")
-EPISODE_COLUMNS = (*SETTING_COLUMNS, "trial", "seed", "outcome", "steps", *METRIC_NAMES)
+EPISODE_COLUMNS = (*SETTING_COLUMNS, "trial", "seed", "outcome", "steps", *METRIC_NAMES,
+                   *CROWD_METRICS)
 
 
 @dataclass(frozen=True)
@@ -104,8 +108,11 @@ def run_episode(env, policy, seed: int,
         steps += 1
     if weights is not None:
         attention.append(weights(obs["robot"]))
+    record = env.episode_record
     row = {"outcome": info["outcome"], "steps": steps, **info["episode"]}
-    return row, env.episode_record
+    if record.human_goal is not None and record.human_position.shape[1] > 0:
+        row.update(crowd_metrics(record, robot=True))
+    return row, record
 
 
 def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None,
@@ -177,7 +184,11 @@ def write_episodes(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
 def summarize_rows(rows: list[Mapping[str, Any]]) -> dict[str, Any]:
     """Aggregate episode rows into the summary written to ``summary.json``."""
     metrics = [{k: row[k] for k in METRIC_NAMES} for row in rows]
-    return {"episodes": len(rows), "metrics": aggregate(metrics) if metrics else {}}
+    summary = {"episodes": len(rows), "metrics": aggregate(metrics) if metrics else {}}
+    crowd = [row for row in rows if math.isfinite(row.get("human_arrival", math.nan))]
+    if crowd:
+        summary["crowd"] = aggregate_crowd(crowd)
+    return summary
 
 
 _POOL: futures.ProcessPoolExecutor | None = None

@@ -38,6 +38,24 @@ def test_rows_carry_setting_seed_and_metrics(tmp_path):
     assert 0.0 <= saved["metrics"]["success"]["mean"] <= 1.0
 
 
+def test_rows_and_summary_carry_the_crowd_metrics(tmp_path):
+    from socialzoo.crowd_metrics import CROWD_METRICS, aggregate_crowd, crowd_metrics
+    from socialzoo.evaluation import run_episode
+
+    summary = evaluate(EvalSetting("bp", ENV, trials=2), tmp_path, progress=False)
+    rows = read_episodes(tmp_path / "episodes.csv")
+    env, policy = build(EvalSetting("bp", ENV))
+    _, record = run_episode(env, policy, seed=1001)
+    expected = crowd_metrics(record, robot=True)
+    for key in CROWD_METRICS:  # the CSV row is the episode's crowd_metrics
+        np.testing.assert_allclose(rows[1][key], expected[key], equal_nan=True)
+    assert 0.0 <= rows[1]["human_success"] <= 1.0
+    assert summary["crowd"] == aggregate_crowd(rows)
+    assert summary["crowd"]["episodes"] == 2.0
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["crowd"]["human_arrival"] == pytest.approx(summary["crowd"]["human_arrival"])
+
+
 def test_resume_after_interruption_gives_identical_aggregates(tmp_path):
     full = evaluate(EvalSetting("bp", ENV, trials=6), tmp_path / "full", progress=False)
     evaluate(EvalSetting("bp", ENV, trials=2), tmp_path / "resumed", progress=False)
