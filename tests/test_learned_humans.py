@@ -141,9 +141,17 @@ def test_resume_continues_from_last_checkpoint(trained, tmp_path):
     run, trainer, _ = trained
     settings = HumanTrainSettings(**{**trainer.s.__dict__, "iterations": 13, "eval_episodes": 0})
     shutil.copytree(run / "checkpoints", tmp_path / "checkpoints")
+    # a run killed after iteration 12's checkpoint had logged two more iterations
+    lines = (run / "iterations.csv").read_text().splitlines()
+    (tmp_path / "iterations.csv").write_text("\n".join(lines + lines[-2:]) + "\n")
+    segment = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
     resumed = HumanTrainer(settings, tmp_path)
     summary = resumed.run(resume=True)
     assert summary["iterations"] == 13 and len(resumed.history) == 13
+    logged = [int(line.split(",")[0]) for line in
+              (tmp_path / "iterations.csv").read_text().splitlines()[1:]]
+    assert logged == list(range(1, 14))  # the rows after the checkpoint are redone, once
+    assert summary["wall_time_s"] > segment["training"]["wall_time_s"] > 0.0
 
 
 # -- learned crowds in the env -------------------------------------------------------------

@@ -159,6 +159,8 @@ class HumanTrainer:
         self.frames = 0
         self.best = (-math.inf, -math.inf)
         self.history: list[dict[str, float]] = []
+        self.wall_time = 0.0  # s of training, summed over resumed segments
+        self._segment_start = time.perf_counter()
 
     # -- checkpoints ------------------------------------------------------------------------
 
@@ -179,6 +181,7 @@ class HumanTrainer:
                 "optimizer": self.optim.state_dict(), "iteration": self.iteration,
                 "frames": self.frames, "best": list(self.best), "history": self.history,
                 "torch_rng": torch.get_rng_state(),
+                "wall_time_s": self.wall_time + time.perf_counter() - self._segment_start,
             }
         save_human_checkpoint(path, self._actor_mlp().state_dict(),
                               n_neighbors=self.s.n_neighbors, hidden=self.s.hidden,
@@ -204,7 +207,9 @@ class HumanTrainer:
         self.iteration, self.frames = int(state["iteration"]), int(state["frames"])
         self.best = tuple(state["best"])
         self.history = list(state["history"])
+        self.wall_time = float(state.get("wall_time_s", 0.0))
         torch.set_rng_state(state["torch_rng"])
+        self._rewrite_csv()  # drop rows logged after the checkpoint (they are redone)
 
     # -- training ---------------------------------------------------------------------------
 
@@ -213,13 +218,13 @@ class HumanTrainer:
         s = self.s
         torch.set_num_threads(s.threads)
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        self._segment_start = time.perf_counter()
         if resume and (self.run_dir / "checkpoints" / "last.pt").is_file():
             self._resume()
         env = HumanGroupEnv(s.env, batch_size=s.n_envs, seed=s.seed + 1000 * self.iteration,
                             n_neighbors=s.n_neighbors, robot_policy=_robot_policy(s))
         frames = s.n_envs * s.steps_per_batch
         remaining = s.iterations - self.iteration
-        start = time.perf_counter()
         if remaining > 0:
             collector = Collector(env, self.actor, frames_per_batch=frames,
                                   total_frames=frames * remaining,
@@ -253,7 +258,7 @@ class HumanTrainer:
         if not (self.run_dir / "checkpoints" / "best.pt").is_file():
             self._save("best.pt", training=False)
         self._save("last.pt", training=True)
-        wall = time.perf_counter() - start
+        wall = self.wall_time + time.perf_counter() - self._segment_start
         evaluation = evaluate_crowd(self.run_dir / "checkpoints" / "best.pt", s.env,
                                     s.eval_episodes, s.seed + 1_000_000, s.n_envs,
                                     robot_policy=_robot_policy(s)) if s.eval_episodes else {}
@@ -311,7 +316,13 @@ class HumanTrainer:
         with open(path, "w" if new else "a", encoding="utf-8") as f:
             if new:
                 f.write(",".join(CSV_FIELDS) + "\n")
-            f.write(",".join(f"{row.get(k, math.nan):.6g}" for k in CSV_FIELDS) + "\n")
+            f.write(_csv_line(row))
+
+    def _rewrite_csv(self) -> None:
+        """``iterations.csv`` as of the restored checkpoint (one row per iteration in
+        ``history``), written atomically."""
+        text = ",".join(CSV_FIELDS) + "\n" + "".join(_csv_line(r) for r in self.history)
+        atomic_write_text(self.run_dir / "iterations.csv", text)
 
 
 @torch.no_grad()
@@ -388,6 +399,10 @@ def train_from_config(cfg, run_dir: str | Path) -> dict[str, Any]:
     trainer = HumanTrainer(settings, run_dir, config=OmegaConf.to_container(cfg, resolve=True),
                            progress=bool(cfg.progress))
     return trainer.run(resume=bool(cfg.resume))
+
+
+def _csv_line(row: Mapping[str, float]) -> str:
+    return ",".join(f"{row.get(k, math.nan):.6g}" for k in CSV_FIELDS) + "\n"
 
 
 def _plain(value: Any) -> Any:
