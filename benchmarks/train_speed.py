@@ -62,8 +62,11 @@ def train_env(n_humans: int) -> EnvConfig:
                      reward_mode="lookahead", action_type="discrete", human_dt=0.0125)
 
 
-def bench_updates(policy: str, demos, n_updates: int, plain: bool = False) -> float:
-    """Seconds per optimizer batch of the learner's loop (``plain``: a textbook loop)."""
+def bench_updates(policy: str, demos, n_updates: int,
+                  plain: bool = False) -> tuple[float, float]:
+    """(wall, CPU) seconds per optimizer batch of the learner's loop (``plain``: a textbook
+    loop), each the best of 3 repeats. The CPU time is the thread's own
+    (``time.thread_time``): other processes sharing the cores do not inflate it."""
     cfg = train_env(POLICIES[policy])
     torch.manual_seed(0)
     net = build_network({"kind": policy, "dims": {}})
@@ -95,14 +98,15 @@ def bench_updates(policy: str, demos, n_updates: int, plain: bool = False) -> fl
                 loss.loss_and_grad(states[i], values[i])
                 opt.step()
 
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     with flush_denormals() if not plain else contextlib.nullcontext():
         run(30)
         for _ in range(3):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.thread_time()
             run(n_updates)
             best = min(best, (time.perf_counter() - start) / n_updates)
-    return best
+            best_cpu = min(best_cpu, (time.thread_time() - start_cpu) / n_updates)
+    return best, best_cpu
 
 
 class _Timed:
@@ -231,8 +235,8 @@ def main() -> None:
         start = time.perf_counter()
         demos = run_demonstrations(cfg, list(range(64)), seed=0, slots=32)
         demo_s = (time.perf_counter() - start) / len(demos)
-        update_s = bench_updates(policy, demos, args.updates)
-        plain_s = bench_updates(policy, demos, args.updates, plain=True)
+        update_s, update_cpu_s = bench_updates(policy, demos, args.updates)
+        plain_s, _ = bench_updates(policy, demos, args.updates, plain=True)
         coll = bench_collection(policy, args.episodes)
         rl_update_ep = BATCHES * update_s
         il = IL_EPISODES * demo_s / 2 + IL_EPOCHS * (CAPACITY / BATCH) * update_s
@@ -241,6 +245,7 @@ def main() -> None:
         busy = rl_update_ep + coll["seconds_per_episode"]
         row = {
             "n_humans": POLICIES[policy], "ms_per_update": 1e3 * update_s,
+            "cpu_ms_per_update": 1e3 * update_cpu_s,
             "ms_per_update_plain_pytorch": 1e3 * plain_s,
             "updates_per_s": 1.0 / update_s,
             "collect_episodes_per_s": 1.0 / coll["seconds_per_episode"],
@@ -253,20 +258,24 @@ def main() -> None:
             "extrapolated_full_run_min": {"process_lag1": overlapped / 60,
                                           "inline": inline / 60,
                                           "floor_updates_only": (RL_EPISODES * BATCHES
-                                                                 * update_s) / 60},
+                                                                 * update_s) / 60,
+                                          "floor_updates_only_cpu": (RL_EPISODES * BATCHES
+                                                                     * update_cpu_s) / 60},
         }
         if args.slice:
             per_episode = bench_slice(policy, args.slice)
             row["slice"] = {"episodes": args.slice, "wall_s_per_episode": per_episode,
                             "extrapolated_rl_min": RL_EPISODES * per_episode / 60}
         results[policy] = row
-    header = (f"{'policy':7s} {'ms/update':>9s} {'plain':>6s} {'upd/s':>7s} {'coll ep/s':>9s} "
+    header = (f"{'policy':13s} {'ms/update':>9s} {'cpu ms':>6s} {'plain':>6s} {'upd/s':>7s} "
+              f"{'coll ep/s':>9s} "
               f"{'ms/step':>8s} {'sim':>5s} {'select':>6s} {'update':>6s} "
               f"{'full run min (overlap / inline)':>32s}")
     print(header)
     for policy, r in results.items():
         s, f = r["share"], r["extrapolated_full_run_min"]
-        print(f"{policy:7s} {r['ms_per_update']:9.2f} {r['ms_per_update_plain_pytorch']:6.2f} "
+        print(f"{policy:13s} {r['ms_per_update']:9.2f} {r['cpu_ms_per_update']:6.2f} "
+              f"{r['ms_per_update_plain_pytorch']:6.2f} "
               f"{r['updates_per_s']:7.0f} "
               f"{r['collect_episodes_per_s']:9.2f} {r['collect']['ms_per_step']:8.2f} "
               f"{s['simulation']:5.0%} {s['action_selection']:6.0%} {s['updates']:6.0%} "
