@@ -52,3 +52,52 @@ def test_goal_lists_rotate_as_np_roll():
     expected[arrived] = np.roll(lists[arrived], -1, axis=1)
     np.testing.assert_array_equal(layout.goals, expected)
     np.testing.assert_array_equal(layout.goal, layout.goals[:, 0])
+
+
+@pytest.mark.parametrize("scenario", ["cc", "pt"])
+def test_fused_record_equals_the_separate_kernels(scenario):
+    """B = 1 recorded cores step and record in one kernel (re-recording the humans after a
+    respawn); the plain finish_step + record_step path gives the same step and record."""
+    config = EnvConfig(scenario=scenario, n_humans=8, time_limit=20.0)
+    fused, plain = SocialNavCore(config, record=True), SocialNavCore(config, record=True)
+    plain._fused_record = False
+    rng = np.random.default_rng(0)
+    episodes = 0
+    for core in (fused, plain):
+        core.reset(0, seed=5)
+    while episodes < 3:
+        action = rng.uniform(-1.0, 1.0, (1, 2))
+        a, b = fused.step(action), plain.step(action)
+        for name in ("reward", "terminated", "truncated", "outcome", "min_distance"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        np.testing.assert_array_equal(fused.state.position, plain.state.position)
+        if a.terminated[0] or a.truncated[0]:
+            ra, rb = fused.finished_records[0], plain.finished_records[0]
+            for name in ("robot_position", "robot_velocity", "human_position", "rewards",
+                         "min_step_distance"):
+                np.testing.assert_array_equal(getattr(ra, name), getattr(rb, name))
+            assert ra.outcome == rb.outcome
+            episodes += 1
+            fused.reset(0)
+            plain.reset(0)
+
+
+def test_step_outputs_are_fresh_per_step():
+    """Mutating one step's observations, rewards or infos leaves the next step's alone."""
+    import socialzoo
+
+    env = socialzoo.parallel_env(n_humans=3)
+    env.reset(seed=0)
+    obs, rewards, terms, truncs, infos = env.step({"robot": np.zeros(2, np.float32)})
+    obs2, rewards2, terms2, truncs2, infos2 = env.step({"robot": np.zeros(2, np.float32)})
+    snapshot = copy.deepcopy((obs2, rewards2, terms2, truncs2, infos2))
+    for agent_obs in obs.values():
+        for value in agent_obs.values():
+            value[...] = np.nan
+    rewards["human_0"] = 5.0
+    terms["robot"] = True
+    infos["human_1"]["x"] = 1
+    for a, b in zip((obs2, rewards2, terms2, truncs2, infos2), snapshot, strict=True):
+        assert repr(a) == repr(b)
+    _, rewards3, terms3, _, infos3 = env.step({"robot": np.zeros(2, np.float32)})
+    assert rewards3["human_0"] == 0.0 and not terms3["robot"] and infos3["human_1"] == {}

@@ -27,6 +27,7 @@ from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.human_reward import first_goal_done, human_step, weights_tuple
 from socialzoo.envs.kernels import (
     agent_features,
+    finish_recorded_step,
     finish_step,
     holonomic_velocity,
     human_features,
@@ -69,7 +70,7 @@ HUMAN_RADIUS = AGENT_FEATURES.index("radius")
 SCRIPTED_MATCH_TOL = 1e-5
 
 
-@dataclass
+@dataclass(slots=True)
 class StepResult:
     """What one :meth:`SocialNavCore.step` produced, per episode ([B] arrays)."""
 
@@ -137,6 +138,13 @@ class SocialNavCore:
             config.collision_penalty, config.discomfort_dist, config.discomfort_factor,
             config.discount)
         self._records: list[dict[str, list] | None] = [None] * b
+        # B = 1 with a record: the step's bookkeeping and recording are one kernel call
+        # (kernels.finish_recorded_step) on these buffers of self._records[0]
+        self._fused_record = record and b == 1
+        self._record_buffers: tuple[np.ndarray, ...] | None = None
+        self._obs_shapes = ((b, len(ROBOT_FEATURES)), (b, n, len(AGENT_FEATURES)),
+                            (b, n, len(HUMAN_SELF_FEATURES)), (b, n, len(HUMAN_ROBOT_FEATURES)),
+                            (b, n, max(n - 1, 0), len(AGENT_FEATURES)))
         self.finished_records: list[EpisodeRecord | None] = [None] * b
         # humans-only mode (config.robot False) and the per-human bookkeeping of
         # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
@@ -208,6 +216,10 @@ class SocialNavCore:
             rec["robot_velocity"][0] = 0.0
             rec["human_position"][0] = layout.position
             self._records[index] = rec
+            if self._fused_record:
+                self._record_buffers = (rec["robot_position"], rec["robot_velocity"],
+                                        rec["human_position"], rec["rewards"],
+                                        rec["min_step_distance"])
         return layout
 
     # -- actions ----------------------------------------------------------------------------
@@ -279,16 +291,29 @@ class SocialNavCore:
         b = self.batch_size
         reward, outcome = np.empty(b), np.empty(b, dtype=np.int64)
         terminated, truncated = np.empty(b, dtype=bool), np.empty(b, dtype=bool)
-        near = finish_step(end, self.robot_goal, robot.radius, ahead if lookahead else min_dist,
-                           hit_obstacle, self.time, self.steps, self.discounted_return,
-                           self.needs_reset, reward, outcome, terminated, truncated, s.position,
-                           s.goal, self._trigger, self._near, *self._finish_args)
-        if near:
-            self._apply_scenario_rules(self._near[:near])
-        if self.record:
-            self._record_step(reward, min_dist, outcome)
-        return StepResult(reward=reward, terminated=terminated, truncated=truncated,
-                          outcome=outcome, min_distance=min_dist, human_reward=human_reward)
+        distance = ahead if lookahead else min_dist
+        buffers = self._record_buffers if self._fused_record else None
+        if buffers is not None:  # one episode, recorded: bookkeeping and record in one call
+            near = finish_recorded_step(
+                end, self.robot_goal, robot.radius, distance, hit_obstacle, self.time,
+                self.steps, self.discounted_return, self.needs_reset, reward, outcome,
+                terminated, truncated, s.position, s.goal, self._trigger, self._near,
+                *self._finish_args, robot.position, robot.velocity, min_dist, *buffers)
+            if near:
+                self._apply_scenario_rules(self._near[:near])
+                buffers[2][self.steps[0]] = s.position[0]  # the humans after the rules
+            if outcome[0] != NONE:
+                self._finish_record(0, int(self.steps[0]), outcome[0])
+        else:
+            near = finish_step(end, self.robot_goal, robot.radius, distance, hit_obstacle,
+                               self.time, self.steps, self.discounted_return, self.needs_reset,
+                               reward, outcome, terminated, truncated, s.position, s.goal,
+                               self._trigger, self._near, *self._finish_args)
+            if near:
+                self._apply_scenario_rules(self._near[:near])
+            if self.record:
+                self._record_step(reward, min_dist, outcome)
+        return StepResult(reward, terminated, truncated, outcome, min_dist, human_reward)
 
     def _advance_humans(self, drive: Drive | None) -> np.ndarray:
         """Run one robot step's substeps (humans and robot); [B] closest surface distance."""
@@ -461,6 +486,8 @@ class SocialNavCore:
             human_goal=self.first_goal[b].copy(),
         )
         self._records[b] = None
+        if self._fused_record:
+            self._record_buffers = None
 
     # -- observations -----------------------------------------------------------------------
 
@@ -492,16 +519,16 @@ class SocialNavCore:
         [B, N, N-1, 7]), new arrays."""
         cfg = self.config
         s, r = self.state, self.robot
-        b, n = self.batch_size, self.n_humans
         position, velocity = s.position, s.velocity
-        if cfg.noise > 0 and n:
+        if cfg.noise > 0 and self.n_humans:
             position, velocity = noisy_relative(self.noise_rngs, r.position, r.velocity,
                                                 position, velocity, cfg.noise)
-        robot = np.empty((b, len(ROBOT_FEATURES)), dtype=dtype)
-        humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
-        own = np.empty((b, n, len(HUMAN_SELF_FEATURES)), dtype=dtype)
-        seen_robot = np.empty((b, n, len(HUMAN_ROBOT_FEATURES)), dtype=dtype)
-        others = np.empty((b, n, max(n - 1, 0), len(AGENT_FEATURES)), dtype=dtype)
+        shapes = self._obs_shapes
+        robot = np.empty(shapes[0], dtype=dtype)
+        humans = np.empty(shapes[1], dtype=dtype)
+        own = np.empty(shapes[2], dtype=dtype)
+        seen_robot = np.empty(shapes[3], dtype=dtype)
+        others = np.empty(shapes[4], dtype=dtype)
         observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
                 self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
                 s.goal, s.radius, s.v_max, s.heading, s.angular_velocity, robot, humans, own,

@@ -225,3 +225,25 @@ def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, tim
         terminated[b] = code != NONE and not truncated[b]
         needs_reset[b] = needs_reset[b] or terminated[b] or truncated[b]
     return near_goal_slots(position, goal, trigger, near)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def finish_recorded_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time,
+                         steps, discounted_return, needs_reset, reward, outcome, terminated,
+                         truncated, position, goal, trigger, near, lookahead, robot_step,
+                         time_limit, success_reward, collision_penalty, discomfort_dist,
+                         discomfort_factor, discount, robot_pos, robot_vel, min_dist,
+                         rec_robot_pos, rec_robot_vel, rec_human_pos, rec_rewards,
+                         rec_min_dist):
+    """:func:`finish_step` of one recorded episode (B = 1) fused with its
+    :func:`record_step` (one compiled call instead of two); returns the count of
+    :func:`finish_step`. The humans are recorded before the scenario's rules run: the
+    caller re-records them where the rules moved someone."""
+    count = finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time,
+                        steps, discounted_return, needs_reset, reward, outcome, terminated,
+                        truncated, position, goal, trigger, near, lookahead, robot_step,
+                        time_limit, success_reward, collision_penalty, discomfort_dist,
+                        discomfort_factor, discount)
+    record_step(0, steps[0], robot_pos, robot_vel, position, reward, min_dist, rec_robot_pos,
+                rec_robot_vel, rec_human_pos, rec_rewards, rec_min_dist)
+    return count

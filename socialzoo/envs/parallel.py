@@ -61,7 +61,10 @@ class SocialNavParallelEnv(ParallelEnv):
         n = self.config.n_humans
         self._human_action = np.zeros((1, n, 2))
         self._human_given = np.zeros((1, n), dtype=bool)
-        self._zero_human_rewards = dict.fromkeys(self.config.human_names, 0.0)
+        # per-step dicts are copies of these templates (a dict copy is ~5x cheaper than
+        # building it key by key); while an episode runs, agents == possible_agents
+        self._zero_rewards = dict.fromkeys(self.possible_agents, 0.0)
+        self._flags = {flag: dict.fromkeys(self.possible_agents, flag) for flag in (False, True)}
         self._dtype = np.dtype(self.config.obs_dtype)
         self._window = None
         robot_obs = sz_spaces.robot_observation_space(self.config)
@@ -119,19 +122,18 @@ class SocialNavParallelEnv(ParallelEnv):
         terminated = bool(result.terminated[0])
         truncated = bool(result.truncated[0])
         done = terminated or truncated
-        rewards = {"robot": float(result.reward[0])}
-        if result.human_reward is core.no_human_reward:
-            rewards.update(self._zero_human_rewards)
-        else:
+        rewards = self._zero_rewards.copy()
+        rewards["robot"] = result.reward.item()
+        if result.human_reward is not core.no_human_reward:
             rewards.update(zip(self._human_names, result.human_reward[0].tolist(),
                                strict=True))
-        terminations = dict.fromkeys(self.agents, terminated)
-        truncations = dict.fromkeys(self.agents, truncated)
+        terminations = self._flags[terminated].copy()
+        truncations = self._flags[truncated].copy()
         robot_info = {
-            "outcome": OUTCOME_NAMES[int(result.outcome[0])],
-            "time": float(core.time[0]),
-            "min_distance": float(result.min_distance[0]),
-            "discounted_return": float(core.discounted_return[0]),
+            "outcome": OUTCOME_NAMES[result.outcome.item()],
+            "time": core.time.item(),
+            "min_distance": result.min_distance.item(),
+            "discounted_return": core.discounted_return.item(),
         }
         if done and core.finished_records[0] is not None:
             robot_info["episode"] = episode_metrics(core.finished_records[0],
@@ -206,14 +208,15 @@ class SocialNavParallelEnv(ParallelEnv):
         return self.core.finished_records[0]
 
     def _observations(self) -> dict[str, Any]:
+        """Every agent's observation: views into this step's new arrays (the next step
+        writes new ones, so a caller may keep or modify them)."""
         robot, humans, own, seen_robot, others = self.core.observations(dtype=self._dtype)
         obs: dict[str, Any] = {"robot": {"robot": robot[0], "humans": humans[0]}} \
             if self._has_robot else {}
-        # list() makes the per-human views in one C loop, the fastest way to get them
-        obs.update({name: {"self": mine, "robot": seen, "others": rest}
-                    for name, mine, seen, rest in zip(self._human_names, list(own[0]),
-                                                      list(seen_robot[0]), list(others[0]),
-                                                      strict=True)})
+        # iterating the arrays makes the per-human row views in C, as cheap as views get
+        for name, mine, seen, rest in zip(self._human_names, own[0], seen_robot[0],
+                                          others[0], strict=True):
+            obs[name] = {"self": mine, "robot": seen, "others": rest}
         return obs
 
     def state(self) -> np.ndarray:
