@@ -14,6 +14,7 @@ and the same call later runs only the missing trials.
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures as futures
 import csv
 import io
@@ -204,7 +205,17 @@ def _pool(workers: int) -> futures.ProcessPoolExecutor:
         _POOL = futures.ProcessPoolExecutor(workers,
                                             mp_context=multiprocessing.get_context("spawn"))
         _POOL_WORKERS = workers
+        atexit.register(_shutdown_pool)
     return _POOL
+
+
+def _shutdown_pool() -> None:
+    """Stop the kept pool before the interpreter tears its modules down (otherwise the
+    executor's cleanup callback fails noisily at exit)."""
+    global _POOL
+    if _POOL is not None:
+        _POOL.shutdown()
+        _POOL = None
 
 
 def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
