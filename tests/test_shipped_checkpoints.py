@@ -31,3 +31,23 @@ def test_shipped_checkpoint_loads_and_acts(path):
 
 def test_some_policy_is_shipped():
     assert SHIPPED, "no pretrained policy under checkpoints/"
+
+
+CROWDS = sorted((Path(__file__).resolve().parents[1] / "checkpoints" / "crowds").glob("*/best.pt"))
+
+
+@pytest.mark.parametrize("path", CROWDS, ids=[p.parent.name for p in CROWDS])
+def test_shipped_learned_crowd_drives_the_humans(path):
+    import socialzoo
+
+    assert (path.parent / "MODEL_CARD.md").is_file()
+    scripted = socialzoo.parallel_env(scenario="cc", human_model="hsfm", n_humans=8)
+    learned = socialzoo.parallel_env(scenario="cc", human_model="hsfm", n_humans=8,
+                                     human_policy="learned", human_checkpoint=str(path))
+    for env in (scripted, learned):
+        env.reset(seed=1000)
+        for _ in range(8):
+            env.step({"robot": np.zeros(2, dtype=np.float32)})
+    moved = learned.core.state.position[0]
+    assert np.all(np.isfinite(moved))
+    assert not np.allclose(moved, scripted.core.state.position[0])  # not the scripted crowd
