@@ -390,6 +390,7 @@ class Report:
     figures: list[Path] = field(default_factory=list)
     training_table: Path | None = None
     notes: list[str] = field(default_factory=list)
+    findings: Path | None = None
 
 
 def _first_row(path: Path) -> dict[str, str]:
@@ -810,6 +811,23 @@ class _Figures:
             self.save(fig, f"training_{scen}")
 
 
+def _write_findings(out: Path, tests: Sequence[Mapping]) -> Path:
+    """``findings.md`` and ``findings.json``: the study's headline findings checked against
+    the test table (:mod:`socialzoo.findings`)."""
+    import dataclasses
+
+    from socialzoo.findings import check_findings, findings_markdown
+    from socialzoo.io import atomic_write_text
+
+    findings = check_findings(tests)
+    path = out / "findings.md"
+    atomic_write_text(path, "# The study's headline findings against this table\n\n"
+                      + findings_markdown(findings))
+    payload = [dataclasses.asdict(f) for f in findings]
+    atomic_write_text(out / "findings.json", json.dumps(payload, indent=2, allow_nan=True))
+    return path
+
+
 def _column(path: Path, name: str):
     import numpy as np
 
@@ -828,7 +846,8 @@ def _column(path: Path, name: str):
 
 def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
            out_dir: str | os.PathLike | None = None, pdf: bool = False) -> Report:
-    """Collect every run below ``runs_dirs`` into ``study_table.csv`` and draw the figures.
+    """Collect every run below ``runs_dirs`` into ``study_table.csv``, check the study's
+    headline findings against it (``findings.md`` / ``findings.json``) and draw the figures.
 
     Args:
         runs_dirs: one or more directories searched recursively (evaluate and train runs).
@@ -852,6 +871,8 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
     table = out / "study_table.csv"
     _write_table(table, columns, tests)
     result = Report(table=table, rows=tests)
+    if tests:
+        result.findings = _write_findings(out, tests)
     if trains:
         result.training_table = out / "training_table.csv"
         _write_table(result.training_table, TRAINING_COLUMNS, trains)
@@ -920,6 +941,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(result.table)
             if result.training_table is not None:
                 print(result.training_table)
+            if result.findings is not None:
+                print(result.findings)
             for path in result.figures:
                 print(path)
     except (ValueError, FileNotFoundError, RuntimeError) as error:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import itertools
+import json
 import os
 import subprocess
 import sys
@@ -308,6 +309,9 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert any("noise" in n for n in report.notes) and any("unseen_rc" in n
                                                           for n in report.notes)
     assert not list(out.rglob("*.tmp"))  # written atomically
+    findings = json.loads((out / "findings.json").read_text())
+    assert [f["number"] for f in findings] == list(range(1, 9))
+    assert report.findings == out / "findings.md" and "| 8 |" in report.findings.read_text()
     # a retrained policy: its old tests are stale, neither resumed nor counted as done
     checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
     later = time.time() + 60
