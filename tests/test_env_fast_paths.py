@@ -101,3 +101,83 @@ def test_step_outputs_are_fresh_per_step():
         assert repr(a) == repr(b)
     _, rewards3, terms3, _, infos3 = env.step({"robot": np.zeros(2, np.float32)})
     assert rewards3["human_0"] == 0.0 and not terms3["robot"] and infos3["human_1"] == {}
+
+
+def _rotate_reference(goal, goals, radius, static, position):
+    """advance_goal_lists as plain numpy (the definition the kernel replaced)."""
+    offset = position - goal
+    arrived = (np.hypot(offset[:, 0], offset[:, 1]) <= radius) & ~static
+    if arrived.any() and goals.shape[1] > 1:
+        lists = goals[arrived]
+        goals[arrived] = np.concatenate([lists[:, 1:], lists[:, :1]], axis=1)
+        goal[arrived] = goals[arrived, 0]
+    return arrived
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_goal_list_kernel_is_the_numpy_rule(k):
+    rng = np.random.default_rng(k)
+    scenario = make_scenario("cc")
+    for _ in range(50):
+        n = int(rng.integers(0, 12))
+        goals = rng.uniform(-7.0, 7.0, (n, k, 2))
+        position = goals[:, 0] + rng.uniform(-0.6, 0.6, (n, 2))
+        radius = rng.uniform(0.3, 0.5, n)
+        static = rng.random(n) < 0.2
+        layout = scenario._layout((0.0, -7.0), (0.0, 7.0), position.copy(), goals, radius,
+                                  np.ones(n), static=static)
+        goal, lists = layout.goal.copy(), layout.goals.copy()
+        expected = _rotate_reference(goal, lists, radius, static, position)
+        arrived = advance_goal_lists(layout, position)
+        np.testing.assert_array_equal(arrived, expected)
+        np.testing.assert_array_equal(layout.goal, goal)
+        np.testing.assert_array_equal(layout.goals, lists)
+
+
+def _respawn_reference(scenario, layout, position, velocity):
+    """The PT respawn rule as plain numpy, one human at a time (the replaced definition)."""
+    respawned = np.zeros(layout.n_humans, dtype=bool)
+    due = np.flatnonzero(np.linalg.norm(position - layout.goal, axis=1)
+                         <= scenario.respawn_radius)
+    spacing = 2.0 * max(float(layout.radius.max()), layout.robot_radius)
+    half_h = 0.5 * scenario.lane_height
+    for i in due:
+        others = np.delete(position[:, 0], i)
+        x = float(scenario.respawn_x)
+        if others.size:
+            x = max(x, float(others.max()) + spacing)
+        y = float(np.clip(position[i, 1], -half_h, half_h))
+        position[i] = (x, y)
+        if velocity is not None:
+            velocity[i] = 0.0
+        layout.goals[i, :] = (scenario.goal_x, y)
+        layout.goal[i] = (scenario.goal_x, y)
+        respawned[i] = True
+    return respawned
+
+
+@pytest.mark.parametrize("name", ["pt", "pet"])
+@pytest.mark.parametrize("with_velocity", [True, False])
+def test_respawn_kernel_is_the_numpy_rule(name, with_velocity):
+    """Several humans due at once (each respawn sees the earlier ones), humans off the
+    lane's y range, random radii, a NaN position, N = 1."""
+    rng = np.random.default_rng(int(with_velocity))
+    scenario = make_scenario(name)
+    for _ in range(50):
+        n = int(rng.integers(1, 15))
+        layout = scenario.sample(n, rng, randomize_attributes=bool(rng.random() < 0.5))
+        position = np.stack([rng.uniform(-14.0, 9.0, n), rng.uniform(-2.5, 2.5, n)], axis=1)
+        if rng.random() < 0.2:
+            position[rng.integers(n), 0] = np.nan  # the rearmost x is then NaN: x = respawn_x
+        velocity = rng.uniform(-1.0, 1.0, (n, 2)) if with_velocity else None
+        ref = layout.copy()
+        ref_position = position.copy()
+        ref_velocity = None if velocity is None else velocity.copy()
+        expected = _respawn_reference(scenario, ref, ref_position, ref_velocity)
+        respawned = scenario.update(layout, position, velocity, rng)
+        np.testing.assert_array_equal(respawned, expected)
+        np.testing.assert_array_equal(position, ref_position)
+        np.testing.assert_array_equal(layout.goal, ref.goal)
+        np.testing.assert_array_equal(layout.goals, ref.goals)
+        if velocity is not None:
+            np.testing.assert_array_equal(velocity, ref_velocity)

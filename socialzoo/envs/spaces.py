@@ -91,6 +91,7 @@ def check_vector_action(agent: str, action: object) -> np.ndarray:
                          f"got {action!r}") from None
     if value.shape != (2,):
         raise ValueError(f"action of {agent!r} must have shape (2,), got shape {value.shape}")
-    if not (math.isfinite(value[0]) and math.isfinite(value[1])):
-        raise ValueError(f"action of {agent!r} contains NaN or inf: {value.tolist()}")
+    x, y = value.tolist()  # Python floats: cheaper to test than numpy scalars
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ValueError(f"action of {agent!r} contains NaN or inf: {[x, y]}")
     return value

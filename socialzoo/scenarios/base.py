@@ -18,6 +18,8 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from socialzoo.scenarios.kernels import rotate_goal_lists
+
 #: Ranges of the optional randomised human attributes (spec "Agents"): v0 in m/s, r in m.
 RANDOM_V_MAX_RANGE = (0.5, 1.5)
 RANDOM_RADIUS_RANGE = (0.3, 0.5)
@@ -300,15 +302,9 @@ class Scenario(ABC):
 def advance_goal_lists(layout: Layout, position: np.ndarray) -> np.ndarray:
     """Move the current goal of every non-static human within its radius of it to the end
     of its goal list (spec "Goals"); return the bool mask [N] of humans that arrived."""
-    if layout.n_humans == 0:
-        return np.zeros(0, dtype=bool)
-    offset = position - layout.goal
-    arrived = np.hypot(offset[:, 0], offset[:, 1]) <= layout.radius
-    arrived &= ~layout.static
-    if arrived.any() and layout.goals.shape[1] > 1:
-        lists = layout.goals[arrived]  # rotated left by one (as np.roll(-1), much faster)
-        layout.goals[arrived] = np.concatenate([lists[:, 1:], lists[:, :1]], axis=1)
-        layout.goal[arrived] = layout.goals[arrived, 0]
+    arrived = np.empty(layout.n_humans, dtype=bool)
+    rotate_goal_lists(position, layout.goal, layout.goals, layout.radius, layout.static,
+                      arrived)
     return arrived
 
 

@@ -8,6 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialzoo.scenarios.base import Layout, Placer, Scenario, register_scenario
+from socialzoo.scenarios.kernels import respawn_lane
+
+_NO_VELOCITY = np.zeros((0, 2))  # respawn_lane's velocity when the caller passes none
 
 
 @register_scenario("pt")
@@ -108,20 +111,8 @@ class ParallelTraffic(Scenario):
         respawned = np.zeros(n, dtype=bool)
         if n == 0:
             return respawned
-        due = np.flatnonzero(np.linalg.norm(position - layout.goal, axis=1)
-                             <= self.respawn_radius)
-        spacing = 2.0 * max(float(layout.radius.max()), layout.robot_radius)
-        half_h = 0.5 * self.lane_height
-        for i in due:
-            others = np.delete(position[:, 0], i)
-            x = float(self.respawn_x)
-            if others.size:
-                x = max(x, float(others.max()) + spacing)
-            y = float(np.clip(position[i, 1], -half_h, half_h))
-            position[i] = (x, y)
-            if velocity is not None:
-                velocity[i] = 0.0
-            layout.goals[i, :] = (self.goal_x, y)
-            layout.goal[i] = (self.goal_x, y)
-            respawned[i] = True
+        respawn_lane(position, _NO_VELOCITY if velocity is None else velocity, layout.goal,
+                     layout.goals, layout.radius, respawned, layout.robot_radius,
+                     float(self.respawn_radius), float(self.respawn_x), float(self.goal_x),
+                     0.5 * self.lane_height)
         return respawned
