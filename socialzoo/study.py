@@ -894,6 +894,27 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
     return result
 
 
+def ship_runs(runs: Sequence[str | os.PathLike], out: str | os.PathLike) -> list[Path]:
+    """Ship every finished train run in ``runs`` (run directories, or folders holding
+    them) to ``out/<run name>/`` (:func:`socialzoo.model_card.ship`); unfinished runs are
+    skipped with a log line. Returns the folders written."""
+    from socialzoo.model_card import ship
+
+    found: list[Path] = []
+    for entry in map(Path, runs):
+        if not entry.is_dir():
+            raise FileNotFoundError(f"run directory {entry} does not exist")
+        found += [entry] if (entry / "config.yaml").is_file() else \
+            sorted(p for p in entry.iterdir() if (p / "config.yaml").is_file())
+    shipped = []
+    for run_dir in found:
+        try:
+            shipped.append(ship(run_dir, Path(out) / run_dir.name))
+        except FileNotFoundError as error:
+            log.info("skipped: %s", error)
+    return shipped
+
+
 # --------------------------------------------------------------------------- CLI
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -912,8 +933,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_report.add_argument("runs_dirs", nargs="+", help="directories with evaluate/train runs")
     p_report.add_argument("--out", default=None, help="output dir (default FIRST_DIR/report)")
     p_report.add_argument("--pdf", action="store_true", help="also write PDF figures")
+    p_ship = sub.add_parser("ship", help="copy finished runs' best.pt with a model card each")
+    p_ship.add_argument("runs", nargs="+", help="train run directories (or folders of them)")
+    p_ship.add_argument("--out", required=True, help="destination, one sub-folder per run")
     args, extra = parser.parse_known_args(argv)
-    if extra and (args.command == "report" or any(e.startswith("-") for e in extra)):
+    if extra and (args.command in ("report", "ship") or any(e.startswith("-") for e in extra)):
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
     if extra:  # overrides after an option: `run --dry-run EXP a=1 --keep-going b=2`
         args.overrides = [*args.overrides, *extra]
@@ -936,6 +960,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(" ".join(cmd))
             elif not cmds:
                 print("nothing to run: every job is complete")
+        elif args.command == "ship":
+            for path in ship_runs(args.runs, args.out):
+                print(path)
         else:
             result = report(args.runs_dirs, args.out, pdf=args.pdf)
             print(result.table)

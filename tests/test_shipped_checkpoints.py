@@ -9,10 +9,12 @@ from socialzoo.envs import EnvConfig, SocialNavCore
 from socialzoo.policies import make_policy
 from socialzoo.rl.checkpoint import load_checkpoint
 
-SHIPPED = sorted((Path(__file__).resolve().parents[1] / "checkpoints").glob("*/best.pt"))
+ROOT = Path(__file__).resolve().parents[1] / "checkpoints"
+# every robot policy below checkpoints/ (nested folders too), not the learned crowds
+SHIPPED = sorted(p for p in ROOT.rglob("best.pt") if "crowds" not in p.relative_to(ROOT).parts)
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=[p.parent.name for p in SHIPPED])
+@pytest.mark.parametrize("path", SHIPPED, ids=[str(p.parent.relative_to(ROOT)) for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_acts(path):
     assert (path.parent / "MODEL_CARD.md").is_file()
     data = load_checkpoint(path)
@@ -33,7 +35,7 @@ def test_some_policy_is_shipped():
     assert SHIPPED, "no pretrained policy under checkpoints/"
 
 
-CROWDS = sorted((Path(__file__).resolve().parents[1] / "checkpoints" / "crowds").glob("*/best.pt"))
+CROWDS = sorted((ROOT / "crowds").glob("*/best.pt"))
 
 
 @pytest.mark.parametrize("path", CROWDS, ids=[p.parent.name for p in CROWDS])

@@ -1,0 +1,79 @@
+"""Shipping a finished train.py run: best.pt, validation.csv and a generated model card."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from socialzoo import study
+from socialzoo.model_card import model_card, ship
+from socialzoo.policies import make_policy
+
+SARL = Path(__file__).resolve().parents[1] / "checkpoints" / "sarl_hs_hsfm_n5_s0" / "best.pt"
+
+
+def _run(tmp_path: Path, name: str = "sarl_cc_sfm_n5_s0", scale: float = 0.05,
+         best_episode: int = 400) -> Path:
+    """A finished run directory as train.py leaves it (with a real SARL checkpoint)."""
+    run = tmp_path / "train" / name
+    (run / "checkpoints").mkdir(parents=True)
+    shutil.copyfile(SARL, run / "checkpoints" / "best.pt")
+    OmegaConf.save(OmegaConf.create({
+        "scenario": {"name": "cc"}, "human_model": {"name": "sfm"}, "policy": {"name": "sarl"},
+        "n_humans": 5, "seed": 3, "scale": scale,
+        "env": {"robot_visible": False, "reward_mode": "lookahead", "human_dt": 0.0125},
+        "il": {"episodes": 150, "epochs": 50, "lr": 0.01},
+        "train": {"episodes": 500, "epsilon_start": 0.5, "epsilon_end": 0.1,
+                  "epsilon_decay": 200, "lr": 0.001, "momentum": 0.9,
+                  "batches_per_episode": 100, "batch_size": 100,
+                  "target_update_interval": 50}}), run / "config.yaml")
+    (run / "summary.json").write_text(json.dumps({
+        "policy": "sarl", "episodes": 500, "best_validation_return": 0.1234,
+        "best_episode": best_episode,
+        "final_evaluation": {"episodes": 5, "success": 0.8, "collision": 0.2, "timeout": 0.0,
+                             "return": 0.1, "time_to_goal": 21.25},
+        "timings_s": {"il_collect": 30.0, "il_train": 30.0, "rl_update": 540.0,
+                      "total_this_session": 100.0, "cpu_steal_fraction_this_session": 0.1}}))
+    (run / "validation.csv").write_text(
+        "episode,success,collision,timeout,return,time_to_goal\n"
+        "0,0.6,0.4,0.0,0.05,25.0\n400,1.0,0.0,0.0,0.1234,20.5\n")
+    return run
+
+
+def test_model_card_states_setting_reduced_schedule_and_results(tmp_path):
+    card = model_card(_run(tmp_path), "checkpoints/study/sarl_cc_sfm_n5_s0")
+    assert card.startswith("# SARL, trained in CC with 5 SFM humans (seed 3)")
+    assert "checkpoint=checkpoints/study/sarl_cc_sfm_n5_s0/best.pt" in card
+    assert "**reduced schedule (study scale 0.05)**: 150 imitation episodes" in card
+    assert "500 RL episodes (reference 10,000)" in card
+    assert "robot invisible to the humans" in card
+    assert "10.0 min of training" in card  # 30 + 30 + 540 s; the session total is not added
+    assert "the weights of RL episode 400, best validation return 0.123" in card
+    assert "success 0.80, collision 0.20" in card and "time to goal 21.2 s" in card
+    assert "| 400 | 1.00 | 0.00 | 0.00 | 0.123 | 20.5 |" in card
+    full = model_card(_run(tmp_path, "full", scale=1.0, best_episode=0), "x")
+    assert "**the reference schedule**" in full and "imitation-learning weights" in full
+
+
+def test_ship_copies_a_loadable_policy_and_skips_unfinished_runs(tmp_path):
+    run = _run(tmp_path)
+    unfinished = tmp_path / "train" / "sarl_pt_sfm_n5_s0"
+    (unfinished / "checkpoints").mkdir(parents=True)
+    (unfinished / "config.yaml").write_text("seed: 0\n")
+    with pytest.raises(FileNotFoundError, match="summary.json"):
+        ship(unfinished, tmp_path / "nowhere")
+    assert not (tmp_path / "nowhere").exists()
+    shipped = study.ship_runs([tmp_path / "train"], tmp_path / "out")
+    assert shipped == [tmp_path / "out" / run.name]
+    dest = shipped[0]
+    assert sorted(p.name for p in dest.iterdir()) == ["MODEL_CARD.md", "best.pt",
+                                                      "validation.csv"]
+    policy = make_policy("sarl", checkpoint=str(dest / "best.pt"))
+    assert policy.network_kind == "sarl"
+    assert study.main(["ship", str(run), "--out", str(tmp_path / "cli")]) == 0
+    assert (tmp_path / "cli" / run.name / "MODEL_CARD.md").is_file()
+    assert study.main(["ship", str(tmp_path / "missing"), "--out", str(tmp_path)]) == 2
