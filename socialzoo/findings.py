@@ -160,45 +160,55 @@ def finding_3(rows: Sequence[Row]) -> Finding:
                    {"success_by_train_scenario": by_train, "spl_by_train_scenario": spl})
 
 
-def finding_4(rows: Sequence[Row]) -> Finding:
-    claim = "HSFM-trained policies reach the goal fastest, on the shortest paths"
+def _by_training_model(rows: Sequence[Row], number: int, claim: str,
+                       parts: Sequence[tuple[str, str, Callable, str]],
+                       extra: tuple[str, Callable[[list[Row]], dict[str, float]],
+                                    Callable[[dict[str, float]], str], int] | None = None
+                       ) -> Finding:
+    """A claim about policies grouped by training model (main matrix): each part is
+    (metric, label, pick (``min``/``max``), the model it should pick); ``extra`` adds a
+    computed quantity (name, compute, pick, digits) judged the same way."""
     main = [r for r in _main(rows) if r.get("train_human_model")]
-    time = _by(main, "train_human_model", "time_to_goal")
-    path = _by(main, "train_human_model", "path_length")
-    if not all(m in time for m in MODELS):
-        return _no_data(4, claim, "trained policies of all three training models")
-    return Finding(4, claim, _verdict([min(time, key=time.get) == "hsfm",
-                                       min(path, key=path.get) == "hsfm"]),
-                   f"time to goal (s) by training model: {_fmt(time)}; path length (m): "
-                   f"{_fmt(path)}", {"time_to_goal": time, "path_length": path})
+    groups = {metric: _by(main, "train_human_model", metric) for metric, *_ in parts}
+    if not all(m in groups[parts[0][0]] for m in MODELS):
+        return _no_data(number, claim, "trained policies of all three training models")
+    checks = [pick(groups[metric], key=groups[metric].get) == model
+              for metric, _, pick, model in parts]
+    evidence = [f"{label} by training model: {_fmt(groups[metric])}"
+                for metric, label, _, _ in parts]
+    numbers: dict[str, Any] = dict(groups)
+    if extra is not None:
+        name, compute, judge, digits = extra
+        values = compute(main)
+        checks.append(judge(values))
+        evidence.append(f"{name}: {_fmt(values, digits)}")
+        numbers[name.split(" (")[0].replace(" ", "_")] = values
+    return Finding(number, claim, _verdict(checks), "; ".join(evidence), numbers)
+
+
+def finding_4(rows: Sequence[Row]) -> Finding:
+    return _by_training_model(
+        rows, 4, "HSFM-trained policies reach the goal fastest, on the shortest paths",
+        [("time_to_goal", "time to goal (s)", min, "hsfm"),
+         ("path_length", "path length (m)", min, "hsfm")])
 
 
 def finding_5(rows: Sequence[Row]) -> Finding:
-    claim = "SFM-trained policies have the best social metrics and density robustness"
-    main = [r for r in _main(rows) if r.get("train_human_model")]
-    space = _by(main, "train_human_model", "space_compliance")
-    if not all(m in space for m in MODELS):
-        return _no_data(5, claim, "trained policies of all three training models")
-    drop = _density_drop(main, "train_human_model")
-    robust = bool(drop) and min(drop, key=drop.get) == "sfm"
-    return Finding(5, claim, _verdict([max(space, key=space.get) == "sfm", robust]),
-                   f"space compliance by training model: {_fmt(space)}; success drop from "
-                   f"the smallest to the largest crowd: {_fmt(drop, 3)}",
-                   {"space_compliance": space, "density_drop": drop})
+    def sfm_most_robust(drop: dict[str, float]) -> bool:
+        return bool(drop) and min(drop, key=drop.get) == "sfm"
+
+    return _by_training_model(
+        rows, 5, "SFM-trained policies have the best social metrics and density robustness",
+        [("space_compliance", "space compliance", max, "sfm")],
+        ("density drop (success, smallest to largest crowd)",
+         lambda main: _density_drop(main, "train_human_model"), sfm_most_robust, 3))
 
 
 def finding_6(rows: Sequence[Row]) -> Finding:
-    claim = "ORCA-trained policies have the worst social metrics"
-    main = [r for r in _main(rows) if r.get("train_human_model")]
-    space = _by(main, "train_human_model", "space_compliance")
-    distance = _by(main, "train_human_model", "min_distance")
-    if not all(m in space for m in MODELS):
-        return _no_data(6, claim, "trained policies of all three training models")
-    return Finding(6, claim, _verdict([min(space, key=space.get) == "orca",
-                                       min(distance, key=distance.get) == "orca"]),
-                   f"space compliance by training model: {_fmt(space)}; minimum distance "
-                   f"(m): {_fmt(distance, 3)}",
-                   {"space_compliance": space, "min_distance": distance})
+    return _by_training_model(
+        rows, 6, "ORCA-trained policies have the worst social metrics",
+        [("space_compliance", "space compliance", min, "orca"),
+         ("min_distance", "minimum distance (m)", min, "orca")])
 
 
 def finding_7(rows: Sequence[Row]) -> Finding:
