@@ -81,11 +81,19 @@ def _save(fig, out_dir: Path, name: str) -> list[Path]:
     return paths
 
 
+def _order(value: Any) -> tuple:
+    """Sort key: numbers numerically (5 before 10), before any string."""
+    if isinstance(value, int | float | np.integer | np.floating):
+        return (0, float(value), "")
+    return (1, 0.0, str(value))
+
+
 def _group(rows: Sequence[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
+    """Rows grouped by the values of ``keys``, groups in ascending order of those values."""
     groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         groups[tuple(row[k] for k in keys)].append(row)
-    return dict(sorted(groups.items(), key=lambda kv: tuple(str(k) for k in kv[0])))
+    return dict(sorted(groups.items(), key=lambda kv: tuple(_order(k) for k in kv[0])))
 
 
 def _curve_grid(rows: Sequence[dict[str, Any]], x_key: str, x_label: str, title: str):

@@ -104,3 +104,19 @@ def test_training_box_plots_appear_for_trained_policies(tmp_path):
     paths = training_box_figures(rows, tmp_path)
     assert {p.name for p in paths} >= {"boxplot_training_time_to_goal.png"}
     assert training_box_figures([{**base, "train_human_model": ""}], tmp_path) == []
+
+
+def test_density_curves_run_in_increasing_crowd_size():
+    import matplotlib.pyplot as plt
+
+    from socialzoo.plots import FIGURE_METRICS, _curve_grid, _group
+
+    rows = [{**dict.fromkeys(FIGURE_METRICS, 0.5), "policy": "bp", "n_humans": n,
+             "success": 1.0 - n / 50} for n in (25, 5, 15, 10, 20)]
+    assert [k for k, in _group(rows, "n_humans")] == [5, 10, 15, 20, 25]  # not "10" < "5"
+    fig = _curve_grid(rows, "n_humans", "number of humans", "t")
+    line = fig.axes[0].get_lines()[0]
+    assert list(line.get_xdata()) == [5.0, 10.0, 15.0, 20.0, 25.0]
+    np.testing.assert_allclose(line.get_ydata(), [0.9, 0.8, 0.7, 0.6, 0.5])
+    plt.close(fig)
+    assert list(_group([{"k": "pt"}, {"k": "cc"}, {"k": 3}], "k")) == [(3,), ("cc",), ("pt",)]
