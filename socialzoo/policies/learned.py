@@ -79,12 +79,15 @@ class LearnedValuePolicy(RobotPolicy):
             self.planner = LookaheadPlanner(self.network, config)
             self.predictor = HumanPredictor(config, self.predictor_name)
 
-    def _next_humans(self, humans: np.ndarray):
+    def _next_humans(self, humans: np.ndarray, core=None):
+        """The humans' predicted next (positions, velocities): from ``core`` (or the bound
+        core) with ``predictor="model"``, else at constant velocity from ``humans``."""
         if self.predictor_name == "model":
-            if self._core is None:
+            core = core if core is not None else self._core
+            if core is None:
                 raise RuntimeError(f"policy {self.name!r} with predictor='model' needs the "
-                                   "env's core: call policy.bind(env.core) first")
-            return self.predictor.from_core(self._core)
+                                   "env's core: call policy.bind(env.core) or pass core=")
+            return self.predictor.from_core(core)
         return self.predictor.from_observation(humans)
 
     def action_values(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -111,18 +114,12 @@ class LearnedValuePolicy(RobotPolicy):
             raise RuntimeError("call reset(config) before act_batch()")
         robot = np.asarray(robot, dtype=np.float64)
         humans = np.asarray(humans, dtype=np.float64)
-        if self.predictor_name == "model":
-            core = core if core is not None else self._core
-            if core is None:
-                raise RuntimeError(f"policy {self.name!r} with predictor='model' needs the "
-                                   "env's core: pass core= or call policy.bind(env.core)")
-            if core.batch_size != robot.shape[0]:
-                raise ValueError(f"core has {core.batch_size} slots, got {robot.shape[0]} "
-                                 "observations")
-            nxt = self.predictor.from_core(core)
-        else:
-            nxt = self.predictor.from_observation(humans)
-        index = self.planner.evaluate(robot, humans, *nxt).actions
+        core = core if core is not None else self._core
+        if self.predictor_name == "model" and core is not None \
+                and core.batch_size != robot.shape[0]:
+            raise ValueError(f"core has {core.batch_size} slots, got {robot.shape[0]} "
+                             "observations")
+        index = self.planner.evaluate(robot, humans, *self._next_humans(humans, core)).actions
         if self.config.action_type == "discrete":
             return index.astype(np.int64)
         return self.planner.action_set[index].copy()
