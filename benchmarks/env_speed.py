@@ -2,10 +2,11 @@
 
 For every registered motion model x scenario (CC, PT) x N in {5, 15, 25} humans, the
 robot takes uniformly random actions from its action space and the crowd is scripted;
-only ``step`` calls are timed (resets are not). The same crowd (the env's state right
-after a reset, with the robot) is then advanced by the raw simulator,
-``model.advance(state, 25, 0.01, obstacles, robot=...)``, i.e. the substeps one robot
-step runs, so the table shows the cost the env adds on top of the simulation.
+only ``step`` calls are timed (resets are not). Each step is paired with the raw
+simulator, ``model.advance(state, 25, 0.01, obstacles, robot=...)``, run on a copy of the
+same crowd and robot it started from, i.e. the very substeps that step ran, timed right
+beside it; so the ratio column is the cost the env adds on top of the simulation, and load
+on a shared machine slows both sides alike.
 
 Then the batched torchrl form (:class:`socialzoo.envs.torchrl_env.SocialNavBatchEnv`,
 B = 64 CC episodes of N = 5, auto-reset through ``step_and_maybe_reset``) per model.
@@ -13,10 +14,13 @@ B = 64 CC episodes of N = 5, auto-reset through ``step_and_maybe_reset``) per mo
 Issue targets: at N = 25 a robot step costs <= 1.3 x its raw substeps; at N = 5 a robot
 step takes <= 100 us; batched B = 64, N = 5: >= 20,000 robot steps/s. Prints a table and
 writes ``benchmarks/results/env_speed.json`` (atomically). Every cell is timed ``--repeats``
-times and the best is kept (other load on the machine only ever slows a timing down).
+times and the quietest repeat (least env time) is kept, with its ratio: other load only
+ever slows a timing down, and it slows the env's Python bookkeeping more than the compiled
+substeps. The median ratio over the repeats goes to the JSON too.
 ``--profile`` adds a cProfile of N = 5 and N = 25 ParallelEnv steps.
 
-    python benchmarks/env_speed.py [--seconds 0.5] [--repeats 3] [--models sfm hsfm] [--profile]
+    python benchmarks/env_speed.py [--seconds 0.5] [--repeats 3] [--models sfm hsfm]
+        [--scenarios cc pt] [--sizes 5 15 25] [--no-batched] [--profile]
 """
 
 from __future__ import annotations
@@ -44,7 +48,6 @@ MODEL_ORDER = ("sfm", "hsfm", "hsfm_original", "orca")
 RATIO_TARGET = 1.3  # robot step / raw substeps at N = 25
 STEP_TARGET_US = 100.0  # robot step at N = 5
 BATCHED_TARGET = 20_000.0  # robot steps/s, B = 64, N = 5
-RESTART_STEPS = 40  # the raw crowd restarts from the reset state every 10 s
 
 
 def make_env(model: str, scenario: str, n: int):
@@ -55,58 +58,62 @@ def random_actions(count: int, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1.0, 1.0, (count, 2)).astype(np.float32)
 
 
-def env_step_seconds(model: str, scenario: str, n: int, seconds: float) -> tuple[float, int]:
-    """Mean wall time (s) of one ParallelEnv.step with random robot actions, and the
-    number of episodes it took."""
+def paired_step_seconds(model: str, scenario: str, n: int, seconds: float
+                        ) -> tuple[float, float, int]:
+    """Mean wall time (s) of one ParallelEnv.step with random robot actions, mean wall
+    time (s) of the raw simulator running the very substeps of those steps, and the
+    number of episodes it took.
+
+    Before every env step the crowd and robot are copied; after it, the raw simulator
+    (``model.advance``) advances the copy by the step's substeps with the velocity the
+    robot held, so both timings cover the same states and run side by side under the same
+    machine load. The two alternate in order (env first, then raw first) so neither gains
+    from the other's warm caches. Only those two calls are timed.
+    """
     env = make_env(model, scenario, n)
-    actions = random_actions(4096)
+    core, cfg = env.core, env.config
+    sim, actions = core.model, random_actions(4096)
     env.reset(seed=0)
     for k in range(5):  # JIT / cache warm-up
         env.step({"robot": actions[k]})
     env.reset(seed=1)
-    spent, steps, episodes, k = 0.0, 0, 1, 0
-    while spent < seconds:
-        action = {"robot": actions[k % len(actions)]}
-        start = time.perf_counter()
-        env.step(action)
-        spent += time.perf_counter() - start
+    env_spent = raw_spent = 0.0
+    steps, episodes = 0, 1
+    while env_spent < seconds:
+        state, r = core.state.copy(), core.robot
+        robot = RobotState(r.position.copy(), r.velocity.copy(), r.radius.copy(),
+                           r.visible.copy())
+        action = {"robot": actions[steps % len(actions)]}
+        obstacles = core.obstacles[0]
+        raw_first = steps % 2 == 1
+        if raw_first:  # the robot's velocity this step, as the env will compute it
+            robot.velocity[0] = _held_velocity(action["robot"], cfg.robot_v_max)
+            raw_spent += _timed(sim.advance, state, cfg.substeps, cfg.human_dt, obstacles,
+                                robot=robot)
+        env_spent += _timed(env.step, action)
+        if not raw_first:
+            robot.velocity[:] = core.robot.velocity
+            raw_spent += _timed(sim.advance, state, cfg.substeps, cfg.human_dt, obstacles,
+                                robot=robot)
         steps += 1
-        k += 1
         if not env.agents:
             env.reset()
             episodes += 1
-    return spent / steps, episodes
+    return env_spent / steps, raw_spent / steps, episodes
 
 
-def raw_substeps_seconds(model_name: str, scenario: str, n: int, seconds: float) -> float:
-    """Mean wall time (s) of the raw simulator advancing the same crowd (and robot) by one
-    robot step's substeps."""
-    env = make_env(model_name, scenario, n)
-    env.reset(seed=1)
-    core, cfg = env.core, env.config
-    model, obstacles = core.model, core.obstacles[0]
-    snapshot = core.state.copy()
-    robot_start = core.robot.position.copy()
-    actions = random_actions(4096).astype(np.float64)
+def _held_velocity(action: np.ndarray, v_max: float) -> np.ndarray:
+    """The velocity (m/s) a holonomic robot holds for ``action``: its norm clipped."""
+    velocity = action.astype(np.float64)
+    speed = float(np.hypot(*velocity))
+    return velocity * (v_max / speed) if speed > v_max else velocity
 
-    def fresh():
-        robot = RobotState(robot_start.copy(), np.zeros((1, 2)), core.robot.radius.copy(),
-                           core.robot.visible.copy())
-        return snapshot.copy(), robot
 
-    state, robot = fresh()
-    model.advance(state, cfg.substeps, cfg.human_dt, obstacles, robot=robot)  # warm-up
-    state, robot = fresh()
-    spent, steps = 0.0, 0
-    while spent < seconds:
-        if steps and steps % RESTART_STEPS == 0:
-            state, robot = fresh()
-        robot.velocity[0] = actions[steps % len(actions)]
-        start = time.perf_counter()
-        model.advance(state, cfg.substeps, cfg.human_dt, obstacles, robot=robot)
-        spent += time.perf_counter() - start
-        steps += 1
-    return spent / steps
+def _timed(fn, *args, **kwargs) -> float:
+    """Wall time (s) of one call."""
+    start = time.perf_counter()
+    fn(*args, **kwargs)
+    return time.perf_counter() - start
 
 
 def batched_steps_per_second(model: str, batch: int, n: int, seconds: float) -> float:
@@ -156,24 +163,29 @@ def main() -> None:
     parser.add_argument("--models", nargs="*",
                         default=[m for m in MODEL_ORDER if m in MODELS]
                         + sorted(set(MODELS) - set(MODEL_ORDER)))
+    parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
+    parser.add_argument("--sizes", nargs="*", type=int, default=list(SIZES),
+                        help="crowd sizes N")
+    parser.add_argument("--no-batched", action="store_true",
+                        help="skip the batched torchrl timings")
     parser.add_argument("--profile", action="store_true",
                         help="also cProfile N=5 and N=25 steps of the first model on CC")
     parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "env_speed.json"))
     args = parser.parse_args()
 
     header = (f"{'model':<15}{'scen':<6}{'N':>4}{'steps/s':>10}{'us/step':>10}"
-              f"{'raw us':>9}{'ratio':>8}{'episodes':>10}  target")
+              f"{'raw us':>9}{'ratio':>8}{'median':>8}{'episodes':>10}  target")
     print(header)
     print("-" * len(header))
     rows = []
     for model in args.models:
-        for scenario in SCENARIOS:
-            for n in SIZES:
-                step_s, episodes = min(env_step_seconds(model, scenario, n, args.seconds)
-                                       for _ in range(args.repeats))
-                raw_s = min(raw_substeps_seconds(model, scenario, n, args.seconds)
-                            for _ in range(args.repeats))
+        for scenario in args.scenarios:
+            for n in args.sizes:
+                timings = [paired_step_seconds(model, scenario, n, args.seconds)
+                           for _ in range(args.repeats)]
+                step_s, raw_s, episodes = min(timings)  # the quietest repeat
                 ratio = step_s / raw_s
+                ratio_median = float(np.median([env_s / raw for env_s, raw, _ in timings]))
                 target = ""
                 if n == 25:
                     target = f"ratio<={RATIO_TARGET}: {'ok' if ratio <= RATIO_TARGET else 'MISS'}"
@@ -184,14 +196,16 @@ def main() -> None:
                     "model": model, "scenario": scenario, "n_humans": n,
                     "robot_steps_per_s": 1.0 / step_s, "us_per_robot_step": step_s * 1e6,
                     "raw_substeps_us_per_robot_step": raw_s * 1e6, "ratio": ratio,
+                    "ratio_median_of_repeats": ratio_median,
                     "episodes": episodes, "target": target,
                 })
                 print(f"{model:<15}{scenario:<6}{n:>4}{1.0 / step_s:>10,.0f}{step_s * 1e6:>10.1f}"
-                      f"{raw_s * 1e6:>9.1f}{ratio:>8.2f}{episodes:>10}  {target}", flush=True)
+                      f"{raw_s * 1e6:>9.1f}{ratio:>8.2f}{ratio_median:>8.2f}{episodes:>10}"
+                      f"  {target}", flush=True)
 
     print(f"\n{'batched (torchrl)':<15}{'B':>6}{'N':>4}{'robot steps/s':>15}  target")
     batched = []
-    for model in args.models:
+    for model in [] if args.no_batched else args.models:
         rate = max(batched_steps_per_second(model, 64, 5, args.seconds)
                    for _ in range(args.repeats))
         ok = "ok" if rate >= BATCHED_TARGET else "MISS"

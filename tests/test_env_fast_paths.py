@@ -181,3 +181,61 @@ def test_respawn_kernel_is_the_numpy_rule(name, with_velocity):
         np.testing.assert_array_equal(layout.goals, ref.goals)
         if velocity is not None:
             np.testing.assert_array_equal(velocity, ref_velocity)
+
+
+def _reset_agents_reference(state, crowd, mask):
+    """CrowdState.reset_agents as plain numpy (the definition the kernel replaced)."""
+    to_goal = state.goal[crowd, mask] - state.position[crowd, mask]
+    state.velocity[crowd, mask] = 0.0
+    state.body_velocity[crowd, mask] = 0.0
+    state.angular_velocity[crowd, mask] = 0.0
+    state.heading[crowd, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_reset_agents_is_the_numpy_rule(seed):
+    from socialzoo.sim import CrowdState
+
+    rng = np.random.default_rng(seed)
+    b, n = 3, 9
+    state = CrowdState(
+        position=rng.normal(size=(b, n, 2)) * 5, velocity=rng.normal(size=(b, n, 2)),
+        heading=rng.uniform(-3, 3, (b, n)), angular_velocity=rng.normal(size=(b, n)),
+        body_velocity=rng.normal(size=(b, n, 2)), goal=rng.normal(size=(b, n, 2)) * 5,
+        radius=np.full((b, n), 0.3), v_max=np.ones((b, n)))
+    reference = state.copy()
+    for crowd in range(b):
+        mask = rng.random(n) < 0.4
+        state.reset_agents(crowd, mask)
+        _reset_agents_reference(reference, crowd, mask)
+    for key, value in state.__dict__.items():
+        np.testing.assert_array_equal(value, reference.__dict__[key], err_msg=key)
+
+
+@pytest.mark.parametrize("model", ["sfm", "hsfm", "orca"])
+@pytest.mark.parametrize("scenario", ["cc", "ccso"])
+def test_prepared_stepper_equals_model_advance(model, scenario):
+    """The env's cached stepper (rebuilt when a reset brings new obstacles) moves the crowd
+    exactly as a fresh ``model.advance`` of the same state would."""
+    from socialzoo.sim import RobotState
+
+    config = EnvConfig(scenario=scenario, human_model=model, n_humans=5)
+    core = SocialNavCore(config)
+    velocity = np.array([[0.6, 0.2]])
+    for episode in range(3):
+        core.reset(0, seed=episode)
+        for _ in range(8):
+            if core.needs_reset[0]:
+                break
+            state, r = core.state.copy(), core.robot
+            robot = RobotState(r.position.copy(), velocity.copy(), r.radius.copy(),
+                               r.visible.copy())
+            expected = core.model.advance(state, config.substeps, config.human_dt,
+                                          core.obstacles[0], robot=robot)
+            result = core.step(velocity)
+            np.testing.assert_array_equal(result.min_distance, expected)
+            # CC's rules only rotate goals: the humans are where the substeps left them
+            np.testing.assert_array_equal(core.state.position, state.position)
+            np.testing.assert_array_equal(core.state.velocity, state.velocity)
+            np.testing.assert_array_equal(core.robot.position, robot.position)
+    assert core._stepper_key[2] is core.obstacles[0]

@@ -42,7 +42,9 @@ from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_veloci
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
 from socialzoo.sim import CrowdState, Drive, RobotState, make_crowd_model, pack_obstacles
+from socialzoo.sim.models import SteppedModel
 from socialzoo.sim.obstacles import PackedObstacles
+from socialzoo.sim.substep import thread_chunks
 
 #: Features of the robot's own state in its observation (world frame, SI units).
 ROBOT_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading")
@@ -137,6 +139,10 @@ class SocialNavCore:
             self._lookahead, config.robot_step, config.time_limit, config.success_reward,
             config.collision_penalty, config.discomfort_dist, config.discomfort_factor,
             config.discount)
+        # the scripted crowd's substeps as one prepared model stepper (see _scripted_substeps)
+        self._stepped = isinstance(self.model, SteppedModel)
+        self._stepper: tuple | None = None
+        self._stepper_key: tuple = ()
         self._records: list[dict[str, list] | None] = [None] * b
         # B = 1 with a record: the step's bookkeeping and recording are one kernel call
         # (kernels.finish_recorded_step) on these buffers of self._records[0]
@@ -320,6 +326,8 @@ class SocialNavCore:
         cfg = self.config
         robot = self.robot if self.robot_present else None
         if self._shared_obstacles():
+            if drive is None and self._stepped:
+                return self._scripted_substeps(robot)
             return self.model.advance(self.state, self._substeps, cfg.human_dt,
                                       self.obstacles[0], drive=drive, robot=robot)
         # per-episode obstacles (CCSO): step the episodes one by one
@@ -328,6 +336,23 @@ class SocialNavCore:
                                self.obstacles[b], drive=_slot_drive(drive, b),
                                robot=None if robot is None else _slot_robot(robot, b))
             for b in range(self.batch_size)])
+
+    def _scripted_substeps(self, robot: RobotState | None) -> np.ndarray:
+        """:meth:`_advance_humans` of a scripted crowd through the model's prepared
+        :meth:`~socialzoo.sim.models.MotionModel.stepper`, built once per obstacle set
+        (the state and robot arrays are updated in place, so it stays valid) instead of
+        re-preparing the kernel's arguments every step; same result as ``advance``."""
+        obstacles, chunks = self.obstacles[0], thread_chunks(self.batch_size)
+        key = self._stepper_key
+        if (not key or key[0] is not self.state or key[1] is not robot
+                or key[2] is not obstacles or key[3] != chunks):
+            self._stepper = self.model.stepper(self.state, self._substeps,
+                                               self.config.human_dt, obstacles, None, robot)
+            self._stepper_key = (self.state, robot, obstacles, chunks)
+        run, min_dist = self._stepper
+        min_dist.fill(np.inf)
+        run()
+        return min_dist.copy()
 
     def _step_humans_only(self, human_action: np.ndarray | None,
                           human_given: np.ndarray | None) -> StepResult:
@@ -384,7 +409,7 @@ class SocialNavCore:
             layout = self.layouts[b]
             moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
             s.goal[b] = layout.goal
-            if moved.any():
+            if np.count_nonzero(moved):
                 s.reset_agents(b, moved)
 
     def _shared_obstacles(self) -> bool:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 REQUIRED_INIT_KEYS = ("position", "velocity", "goal", "radius", "v_max")
@@ -28,6 +29,19 @@ def _as_float_array(name: str, value: object) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"init[{name!r}] contains NaN or inf")
     return arr
+
+
+@nb.njit(cache=True)
+def _stop_agents(mask, velocity, body_velocity, angular_velocity):
+    """Zero the velocities [N, 2], body velocities [N, 2] and angular velocities [N] of
+    the agents in ``mask`` [N] (in place)."""
+    for i in range(mask.shape[0]):
+        if mask[i]:
+            velocity[i, 0] = 0.0
+            velocity[i, 1] = 0.0
+            body_velocity[i, 0] = 0.0
+            body_velocity[i, 1] = 0.0
+            angular_velocity[i] = 0.0
 
 
 @dataclass
@@ -67,11 +81,11 @@ class CrowdState:
 
     def reset_agents(self, crowd: int, mask: np.ndarray) -> None:
         """Teleported agents of one crowd (mask [N]) restart at rest, facing their goal."""
-        to_goal = self.goal[crowd, mask] - self.position[crowd, mask]
-        self.velocity[crowd, mask] = 0.0
-        self.body_velocity[crowd, mask] = 0.0
-        self.angular_velocity[crowd, mask] = 0.0
-        self.heading[crowd, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        to_goal = self.goal[crowd] - self.position[crowd]
+        # numpy's arctan2 (not the kernel's libm atan2, which differs in the last bit)
+        np.arctan2(to_goal[:, 1], to_goal[:, 0], out=self.heading[crowd], where=mask)
+        _stop_agents(mask, self.velocity[crowd], self.body_velocity[crowd],
+                     self.angular_velocity[crowd])
 
     @classmethod
     def from_init(cls, init: Mapping[str, object]) -> CrowdState:
