@@ -80,7 +80,8 @@ class CrowdState:
         return CrowdState(**{k: v.copy() for k, v in self.__dict__.items()})
 
     def reset_agents(self, crowd: int, mask: np.ndarray) -> None:
-        """Teleported agents of one crowd (mask [N]) restart at rest, facing their goal."""
+        """Teleported agents of one crowd (bool mask [N]) restart at rest, facing their goal."""
+        mask = np.asarray(mask, dtype=np.bool_)
         to_goal = self.goal[crowd] - self.position[crowd]
         # numpy's arctan2 (not the kernel's libm atan2, which differs in the last bit)
         np.arctan2(to_goal[:, 1], to_goal[:, 0], out=self.heading[crowd], where=mask)
