@@ -298,7 +298,7 @@ class SocialNavCore:
         reward, outcome = np.empty(b), np.empty(b, dtype=np.int64)
         terminated, truncated = np.empty(b, dtype=bool), np.empty(b, dtype=bool)
         distance = ahead if lookahead else min_dist
-        buffers = self._record_buffers if self._fused_record else None
+        buffers = self._record_buffers  # set while a fused-record episode runs
         if buffers is not None:  # one episode, recorded: bookkeeping and record in one call
             near = finish_recorded_step(
                 end, self.robot_goal, robot.radius, distance, hit_obstacle, self.time,
@@ -511,8 +511,7 @@ class SocialNavCore:
             human_goal=self.first_goal[b].copy(),
         )
         self._records[b] = None
-        if self._fused_record:
-            self._record_buffers = None
+        self._record_buffers = None
 
     # -- observations -----------------------------------------------------------------------
 
