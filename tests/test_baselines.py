@@ -87,3 +87,18 @@ def test_orca_robot_completes_episodes_without_collisions():
             obs, _, _, _, infos = env.step({"robot": orca.act(obs["robot"])})
         outcomes.append(infos["robot"]["outcome"])
     assert "collision" not in outcomes
+
+
+@pytest.mark.parametrize("name", ["bp", "ssp", "orca"])
+def test_policies_take_the_flat_observation_or_its_structured_view(name):
+    env = socialzoo.parallel_env(scenario="cc", human_model="sfm", n_humans=4)
+    obs, _ = env.reset(seed=11)
+    for _ in range(8):  # into the crowd, so SSP and ORCA react to the humans
+        obs, *_ = env.step({"robot": make_policy("bp").act(obs["robot"])})
+    policy = make_policy(name)
+    policy.reset(env.config)
+    flat = obs["robot"]
+    structured = socialzoo.envs.split_robot_observation(flat)
+    np.testing.assert_array_equal(policy.act(flat), policy.act(structured))
+    with pytest.raises(ValueError, match="9 \\+ 7k entries, got 12"):
+        policy.act(np.zeros(12, np.float32))

@@ -19,6 +19,8 @@ from socialzoo.envs import (
     HUMAN_SELF_FEATURES,
     ROBOT_FEATURES,
     SocialNavParallelEnv,
+    split_human_observation,
+    split_robot_observation,
 )
 
 SHORT = {"time_limit": 5.0}  # 20 robot steps per episode keeps the API checkers quick
@@ -73,8 +75,7 @@ def test_gym_view_is_the_robot_part_of_the_parallel_env():
     flat, _ = gym_env.reset(seed=21)
     action = np.array([0.2, 0.9], np.float32)
     for _ in range(12):
-        expected = np.concatenate([obs["robot"]["robot"], obs["robot"]["humans"].ravel()])
-        np.testing.assert_array_equal(flat, expected)
+        np.testing.assert_array_equal(flat, obs["robot"])  # the same flat vector
         obs, rewards, *_ = par.step({"robot": action})
         flat, reward, terminated, truncated, _ = gym_env.step(action)
         assert reward == rewards["robot"]
@@ -88,10 +89,13 @@ def test_spaces_per_agent(n, obs_dtype):
     dtype = np.dtype(obs_dtype)
     assert env.possible_agents == ["robot"] + [f"human_{i}" for i in range(n)]
     robot_space = env.observation_space("robot")
-    assert isinstance(robot_space, spaces.Dict)
-    assert robot_space["robot"].shape == (len(ROBOT_FEATURES),) == (9,)
-    assert robot_space["humans"].shape == (n, len(AGENT_FEATURES)) == (n, 7)
-    assert robot_space["robot"].dtype == dtype
+    assert isinstance(robot_space, spaces.Box)
+    assert robot_space.shape == (len(ROBOT_FEATURES) + n * len(AGENT_FEATURES),) == (9 + 7 * n,)
+    assert robot_space.dtype == dtype
+    robot_parts = split_robot_observation(robot_space.sample())
+    assert robot_parts["robot"].shape == (len(ROBOT_FEATURES),) == (9,)
+    assert robot_parts["humans"].shape == (n, len(AGENT_FEATURES)) == (n, 7)
+    assert robot_parts["robot"].dtype == dtype
     robot_action = env.action_space("robot")
     assert isinstance(robot_action, spaces.Box) and robot_action.shape == (2,)
     np.testing.assert_array_equal(robot_action.low, [-1.0, -1.0])
@@ -99,10 +103,15 @@ def test_spaces_per_agent(n, obs_dtype):
     for i in range(n):
         name = f"human_{i}"
         space = env.observation_space(name)
-        assert space["self"].shape == (len(HUMAN_SELF_FEATURES),) == (10,)
-        assert space["robot"].shape == (len(HUMAN_ROBOT_FEATURES),) == (6,)
-        assert space["others"].shape == (n - 1, len(AGENT_FEATURES))
-        assert space["self"].dtype == dtype
+        assert isinstance(space, spaces.Box)
+        assert space.shape == (len(HUMAN_SELF_FEATURES) + len(HUMAN_ROBOT_FEATURES)
+                               + (n - 1) * len(AGENT_FEATURES),) == (16 + 7 * (n - 1),)
+        assert space.dtype == dtype
+        parts = split_human_observation(space.sample())
+        assert parts["self"].shape == (len(HUMAN_SELF_FEATURES),) == (10,)
+        assert parts["robot"].shape == (len(HUMAN_ROBOT_FEATURES),) == (6,)
+        assert parts["others"].shape == (n - 1, len(AGENT_FEATURES))
+        assert parts["self"].dtype == dtype
         action = env.action_space(name)
         assert isinstance(action, spaces.Box) and action.shape == (2,)
         assert env.observation_space(name) is space  # cached, as PettingZoo recommends
@@ -132,13 +141,14 @@ def test_observation_layout_matches_the_state():
     for _ in range(6):
         obs, *_ = env.step({"robot": np.array([0.3, 0.8])})
     core, s = env.core, env.core.state
-    robot = dict(zip(ROBOT_FEATURES, obs["robot"]["robot"], strict=True))
+    robot_obs = split_robot_observation(obs["robot"])
+    robot = dict(zip(ROBOT_FEATURES, robot_obs["robot"], strict=True))
     np.testing.assert_array_equal([robot["px"], robot["py"]], core.robot.position[0])
     np.testing.assert_array_equal([robot["vx"], robot["vy"]], [0.3, 0.8])
     np.testing.assert_array_equal([robot["gx"], robot["gy"]], [0.0, 7.0])
     assert robot["radius"] == 0.3 and robot["v_max"] == 1.0
     assert robot["heading"] == pytest.approx(np.arctan2(0.8, 0.3))
-    humans = obs["robot"]["humans"]
+    humans = robot_obs["humans"]
     col = {f: i for i, f in enumerate(AGENT_FEATURES)}
     np.testing.assert_array_equal(humans[:, [col["px"], col["py"]]], s.position[0])
     np.testing.assert_array_equal(humans[:, [col["vx"], col["vy"]]], s.velocity[0])
@@ -149,7 +159,7 @@ def test_observation_layout_matches_the_state():
     own_col = {f: i for i, f in enumerate(HUMAN_SELF_FEATURES)}
     rob_col = {f: i for i, f in enumerate(HUMAN_ROBOT_FEATURES)}
     for i in range(n):
-        o = obs[f"human_{i}"]
+        o = split_human_observation(obs[f"human_{i}"])
         np.testing.assert_array_equal(o["self"][[own_col["px"], own_col["py"]]], s.position[0, i])
         np.testing.assert_array_equal(o["self"][[own_col["gx"], own_col["gy"]]], s.goal[0, i])
         assert o["self"][own_col["v_max"]] == 1.0
@@ -161,9 +171,28 @@ def test_observation_layout_matches_the_state():
         np.testing.assert_array_equal(o["others"], humans[others])
     state = env.state()
     assert state.shape == (9 + 10 * n,)
-    np.testing.assert_array_equal(state[:9], obs["robot"]["robot"])
-    np.testing.assert_array_equal(state[9:].reshape(n, 10),
-                                  np.stack([obs[f"human_{i}"]["self"] for i in range(n)]))
+    np.testing.assert_array_equal(state[:9], robot_obs["robot"])
+    np.testing.assert_array_equal(
+        state[9:].reshape(n, 10),
+        np.stack([split_human_observation(obs[f"human_{i}"])["self"] for i in range(n)]))
+
+
+def test_split_views_share_memory_with_the_flat_vector():
+    env = socialzoo.parallel_env(n_humans=3)
+    obs, _ = env.reset(seed=0)
+    robot = split_robot_observation(obs["robot"])
+    assert np.shares_memory(robot["humans"], obs["robot"])
+    obs["robot"][9 + 7 + 1] = 123.0  # human 1's py
+    obs["robot"][0] = -5.0  # the robot's px
+    assert robot["humans"][1, 1] == 123.0 and robot["robot"][0] == -5.0
+    human = split_human_observation(obs["human_2"])
+    obs["human_2"][[0, 10, 16 + 7]] = [1.5, 2.5, 3.5]  # own px, robot px, human 1's px
+    assert (human["self"][0], human["robot"][0], human["others"][1, 0]) == (1.5, 2.5, 3.5)
+    batch = np.zeros((2, 5, 9 + 7 * 4))
+    assert split_robot_observation(batch)["humans"].shape == (2, 5, 4, 7)
+    for length in (8, 10, 9 + 7 + 3):
+        with pytest.raises(ValueError, match="robot observation"):
+            split_robot_observation(np.zeros(length))
 
 
 def test_policy_input_size_does_not_depend_on_the_model_or_crowd_size():
@@ -172,8 +201,10 @@ def test_policy_input_size_does_not_depend_on_the_model_or_crowd_size():
         for n in (1, 5, 12):
             env = socialzoo.parallel_env(human_model=model, n_humans=n)
             obs, _ = env.reset(seed=1)
-            widths.add((obs["robot"]["robot"].shape, obs["robot"]["humans"].shape[1],
-                        obs["human_0"]["self"].shape, obs["human_0"]["others"].shape[1:]))
+            robot, human = split_robot_observation(obs["robot"]), split_human_observation(
+                obs["human_0"])
+            widths.add((robot["robot"].shape, robot["humans"].shape[1],
+                        human["self"].shape, human["others"].shape[1:]))
     assert widths == {((9,), 7, (10,), (7,))}
 
 
@@ -181,7 +212,8 @@ def test_robot_alone_reaches_its_goal():
     env = socialzoo.parallel_env(n_humans=0)
     obs, infos = env.reset(seed=0)
     assert env.agents == ["robot"] and set(obs) == {"robot"} and set(infos) == {"robot"}
-    assert obs["robot"]["humans"].shape == (0, 7)
+    assert obs["robot"].shape == (9,)
+    assert split_robot_observation(obs["robot"])["humans"].shape == (0, 7)
     steps = 0
     while env.agents:
         obs, rewards, terminations, truncations, infos = env.step(
@@ -221,7 +253,8 @@ def test_config_object_and_keywords_agree():
     assert a.config == b.config
     oa, _ = a.reset(seed=4)
     ob, _ = b.reset(seed=4)
-    np.testing.assert_array_equal(oa["robot"]["humans"], ob["robot"]["humans"])
+    np.testing.assert_array_equal(split_robot_observation(oa["robot"])["humans"],
+                                  split_robot_observation(ob["robot"])["humans"])
     with pytest.raises(ValueError, match="either an EnvConfig or keyword"):
         SocialNavParallelEnv(cfg, n_humans=3)
     assert cfg.discount == pytest.approx(0.9 ** 0.25)

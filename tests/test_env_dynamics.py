@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 import socialzoo
-from socialzoo.envs import AGENT_FEATURES, HUMAN_SELF_FEATURES, discrete_action_set
+from socialzoo.envs import (
+    AGENT_FEATURES,
+    HUMAN_SELF_FEATURES,
+    discrete_action_set,
+    split_human_observation,
+    split_robot_observation,
+)
 from socialzoo.policies import ScriptedHuman
 from socialzoo.sim import MODELS
 
@@ -28,12 +34,22 @@ def humans(env) -> list[str]:
     return [a for a in env.possible_agents if a != "robot"]
 
 
+def robot_view(obs) -> dict:
+    """``{"robot": [9], "humans": [N, 7]}``: the structured view of the robot's flat vector."""
+    return split_robot_observation(obs["robot"])
+
+
+def human_view(obs, agent: str) -> dict:
+    """``{"self": [10], "robot": [6], "others": [N-1, 7]}`` of ``agent``'s flat vector."""
+    return split_human_observation(obs[agent])
+
+
 def run_episode(env, seed: int, robot_actions, human_actions=None, max_steps: int = 400):
     """Reset with ``seed`` and step until the end; returns per-step arrays of the true
     crowd positions, the robot observations, the rewards and the final info."""
     obs, _ = env.reset(seed=seed)
     positions = [env.core.state.position[0].copy()]
-    robot_obs = [np.concatenate([obs["robot"]["robot"], obs["robot"]["humans"].ravel()])]
+    robot_obs = [obs["robot"].copy()]
     rewards, info = [], None
     for k in range(max_steps):
         actions = {"robot": robot_actions(k, obs)}
@@ -41,7 +57,7 @@ def run_episode(env, seed: int, robot_actions, human_actions=None, max_steps: in
             actions.update(human_actions(k, obs))
         obs, rew, _, _, infos = env.step(actions)
         positions.append(env.core.state.position[0].copy())
-        robot_obs.append(np.concatenate([obs["robot"]["robot"], obs["robot"]["humans"].ravel()]))
+        robot_obs.append(obs["robot"].copy())
         rewards.append([rew[a] for a in env.possible_agents])
         info = infos["robot"]
         if not env.agents:
@@ -93,12 +109,13 @@ def test_unseeded_resets_continue_the_stream():
     first, _ = env.reset(seed=3)
     second, _ = env.reset()
     third, _ = env.reset()
-    assert not np.array_equal(first["robot"]["humans"], second["robot"]["humans"])
-    assert not np.array_equal(second["robot"]["humans"], third["robot"]["humans"])
+    assert not np.array_equal(robot_view(first)["humans"], robot_view(second)["humans"])
+    assert not np.array_equal(robot_view(second)["humans"], robot_view(third)["humans"])
     again, _ = socialzoo.parallel_env(n_humans=4).reset(seed=3)
-    np.testing.assert_array_equal(first["robot"]["humans"], again["robot"]["humans"])
+    np.testing.assert_array_equal(robot_view(first)["humans"], robot_view(again)["humans"])
     env.reset(seed=3)
-    np.testing.assert_array_equal(env.reset()[0]["robot"]["humans"], second["robot"]["humans"])
+    np.testing.assert_array_equal(robot_view(env.reset()[0])["humans"],
+                                  robot_view(second)["humans"])
 
 
 # -- scenario geometry through the env --------------------------------------------------------
@@ -118,7 +135,7 @@ def test_robot_start_and_goal(scenario):
     start, goal = ROBOT_ROUTES[scenario]
     env = socialzoo.parallel_env(scenario=scenario, n_humans=5)
     for seed in (0, 1):
-        robot = env.reset(seed=seed)[0]["robot"]["robot"]
+        robot = robot_view(env.reset(seed=seed)[0])["robot"]
         np.testing.assert_allclose(robot[0:2], start)
         np.testing.assert_array_equal(robot[2:4], [0.0, 0.0])
         np.testing.assert_allclose(robot[4:6], goal)
@@ -129,7 +146,7 @@ def test_hs_draws_cc_or_pt_per_episode():
     env = socialzoo.parallel_env(scenario="hs", n_humans=5)
     seen = {}
     for seed in range(16):
-        robot = env.reset(seed=seed)[0]["robot"]["robot"]
+        robot = robot_view(env.reset(seed=seed)[0])["robot"]
         kind = env.core.layouts[0].scenario
         np.testing.assert_allclose(robot[0:2], ROBOT_ROUTES[kind][0])
         np.testing.assert_allclose(robot[4:6], ROBOT_ROUTES[kind][1])
@@ -138,7 +155,7 @@ def test_hs_draws_cc_or_pt_per_episode():
 
 
 def _own(obs, env) -> np.ndarray:
-    return np.stack([obs[h]["self"] for h in humans(env)]).astype(np.float64)
+    return np.stack([human_view(obs, h)["self"] for h in humans(env)]).astype(np.float64)
 
 
 @pytest.mark.parametrize("scenario", ["cc", "ccso"])
@@ -247,7 +264,7 @@ def test_randomized_attributes_reach_the_crowd_and_the_observations():
     radius, v_max = own[:, SELF["radius"]], own[:, SELF["v_max"]]
     assert np.all((radius >= 0.3) & (radius <= 0.5)) and np.ptp(radius) > 0.05
     assert np.all((v_max >= 0.5) & (v_max <= 1.5)) and np.ptp(v_max) > 0.2
-    np.testing.assert_array_equal(obs["robot"]["humans"][:, SEEN["radius"]], radius)
+    np.testing.assert_array_equal(robot_view(obs)["humans"][:, SEEN["radius"]], radius)
     for _ in range(12):
         obs, *_ = env.step({"robot": np.zeros(2)})
     speed = np.linalg.norm(_own(obs, env)[:, [SELF["vx"], SELF["vy"]]], axis=1)
@@ -281,7 +298,7 @@ def test_ccso_robot_driving_into_a_disc_collides():
     env = socialzoo.parallel_env(scenario="ccso", n_humans=0)
     obs, _ = env.reset(seed=0)
     discs = env.core.layouts[0].obstacles
-    start = obs["robot"]["robot"][:2].astype(np.float64)
+    start = robot_view(obs)["robot"][:2].astype(np.float64)
     nearest = min(discs, key=lambda d: np.linalg.norm(np.asarray(d["center"]) - start))
     heading = np.asarray(nearest["center"]) - start
     action = (heading / np.linalg.norm(heading)).astype(np.float32)
@@ -335,7 +352,7 @@ def test_humans_see_the_robot_only_when_visible():
         env = socialzoo.parallel_env(n_humans=3, robot_visible=visible, obs_dtype="float64")
         env.reset(seed=0)
         obs, *_ = env.step({"robot": np.array([0.0, 0.5])})
-        seen = np.stack([obs[h]["robot"] for h in humans(env)])
+        seen = np.stack([human_view(obs, h)["robot"] for h in humans(env)])
         if visible:
             expected = [*env.core.robot.position[0], 0.0, 0.5, 0.3, 1.0]
             np.testing.assert_array_equal(seen, np.tile(expected, (3, 1)))
@@ -352,8 +369,8 @@ def test_constant_external_action_is_tracked_by_sfm():
     env = socialzoo.parallel_env(scenario="cc", human_model="sfm", n_humans=1,
                                  robot_visible=False, obs_dtype="float64")
     obs, _ = env.reset(seed=2)
-    p0 = obs["human_0"]["self"][:2].copy()
-    goal = obs["human_0"]["self"][[SELF["gx"], SELF["gy"]]]
+    p0 = human_view(obs, "human_0")["self"][:2].copy()
+    goal = human_view(obs, "human_0")["self"][[SELF["gx"], SELF["gy"]]]
     cmd = np.array([0.3, -0.5])
     assert abs(np.dot(cmd, goal - p0)) / np.linalg.norm(goal - p0) < 0.59  # not the goal way
     decay = 1.0 - 0.01 / 0.5
@@ -362,9 +379,10 @@ def test_constant_external_action_is_tracked_by_sfm():
         k = 25 * step
         v = cmd * (1.0 - decay ** k)
         p = p0 + cmd * 0.01 * (k - (1.0 - decay ** k) / (1.0 - decay))
-        np.testing.assert_allclose(obs["human_0"]["self"][2:4], v, atol=1e-9)
-        np.testing.assert_allclose(obs["human_0"]["self"][0:2], p, atol=1e-9)
-    assert np.linalg.norm(obs["human_0"]["self"][2:4] - cmd) < 1e-3  # converged after 4 s
+        np.testing.assert_allclose(human_view(obs, "human_0")["self"][2:4], v, atol=1e-9)
+        np.testing.assert_allclose(human_view(obs, "human_0")["self"][0:2], p, atol=1e-9)
+    # converged after 4 s
+    assert np.linalg.norm(human_view(obs, "human_0")["self"][2:4] - cmd) < 1e-3
     assert rewards["human_0"] != 0.0  # an externally driven human gets a reward
 
 
@@ -377,7 +395,7 @@ def test_constant_external_action_is_tracked_by_the_other_models(model):
     cmd = np.array([0.3, -0.5])
     for _ in range(16):
         obs, *_ = env.step({"robot": np.zeros(2), "human_0": cmd})
-    assert np.linalg.norm(obs["human_0"]["self"][2:4] - cmd) < 0.02
+    assert np.linalg.norm(human_view(obs, "human_0")["self"][2:4] - cmd) < 0.02
 
 
 def test_external_human_next_to_scripted_ones():
@@ -386,14 +404,14 @@ def test_external_human_next_to_scripted_ones():
                                  robot_visible=False, obs_dtype="float64")
     obs, _ = env.reset(seed=4)
     cmd = np.array([0.0, 0.0])
-    start = obs["human_1"]["self"][:2].copy()
+    start = human_view(obs, "human_1")["self"][:2].copy()
     for _ in range(8):
         obs, rewards, *_ = env.step({"robot": np.zeros(2), "human_1": cmd})
         assert rewards["human_0"] == rewards["human_2"] == 0.0
     # told to stand still, human_1 stays (within what its neighbours' forces push it)
-    assert np.linalg.norm(obs["human_1"]["self"][:2] - start) < 0.05
+    assert np.linalg.norm(human_view(obs, "human_1")["self"][:2] - start) < 0.05
     for h in ("human_0", "human_2"):
-        assert np.linalg.norm(obs[h]["self"][2:4]) > 0.9  # walking to their goals
+        assert np.linalg.norm(human_view(obs, h)["self"][2:4]) > 0.9  # walking to their goals
 
 
 def test_external_human_reward_is_its_progress():
@@ -401,13 +419,13 @@ def test_external_human_reward_is_its_progress():
                                  robot_visible=False, obs_dtype="float64",
                                  external_humans=["human_1"])
     obs, _ = env.reset(seed=6)
-    own = obs["human_1"]["self"]
+    own = human_view(obs, "human_1")["self"]
     to_goal = own[[SELF["gx"], SELF["gy"]]] - own[:2]
     action = to_goal / np.linalg.norm(to_goal)
     before = np.linalg.norm(to_goal)
     obs, rewards, *_ = env.step({"robot": np.zeros(2), "human_1": action})
-    after = np.linalg.norm(obs["human_1"]["self"][[SELF["gx"], SELF["gy"]]]
-                           - obs["human_1"]["self"][:2])
+    after = np.linalg.norm(human_view(obs, "human_1")["self"][[SELF["gx"], SELF["gy"]]]
+                           - human_view(obs, "human_1")["self"][:2])
     assert rewards["human_1"] == pytest.approx(before - after, abs=1e-12)
     assert rewards["human_1"] > 0.05
     assert rewards["human_0"] == 0.0
@@ -470,7 +488,7 @@ def test_scripted_intent_of_orca():
 
 
 def _robot(obs) -> np.ndarray:
-    return np.asarray(obs["robot"]["robot"], dtype=np.float64)
+    return np.asarray(robot_view(obs)["robot"], dtype=np.float64)
 
 
 def test_holonomic_action_is_a_velocity_clipped_to_v_max():

@@ -22,7 +22,11 @@ def test_fused_observations_equal_the_robot_and_human_observations(noise):
     streams = copy.deepcopy(core.noise_rngs)
     fused = core.observations(np.float32)
     core.noise_rngs = streams
-    plain = (*core.robot_observation(dtype=np.float32), *core.human_observation(np.float32))
+    robot, humans = core.robot_observation(dtype=np.float32)
+    own, seen_robot, others = core.human_observation(np.float32)
+    plain = (np.concatenate([robot, humans.reshape(3, -1)], axis=1),
+             np.concatenate([own, seen_robot, others.reshape(3, 4, -1)], axis=-1))
+    assert fused[0].shape == (3, 9 + 7 * 4) and fused[1].shape == (3, 4, 16 + 7 * 3)
     for a, b in zip(fused, plain, strict=True):
         assert a.dtype == b.dtype
         np.testing.assert_array_equal(a, b)
@@ -92,8 +96,7 @@ def test_step_outputs_are_fresh_per_step():
     obs2, rewards2, terms2, truncs2, infos2 = env.step({"robot": np.zeros(2, np.float32)})
     snapshot = copy.deepcopy((obs2, rewards2, terms2, truncs2, infos2))
     for agent_obs in obs.values():
-        for value in agent_obs.values():
-            value[...] = np.nan
+        agent_obs[...] = np.nan
     rewards["human_0"] = 5.0
     terms["robot"] = True
     infos["human_1"]["x"] = 1

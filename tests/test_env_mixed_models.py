@@ -7,7 +7,12 @@ import pytest
 from pettingzoo.test import parallel_api_test
 
 import socialzoo
-from socialzoo.envs import EnvConfig, SocialNavCore
+from socialzoo.envs import (
+    EnvConfig,
+    SocialNavCore,
+    split_human_observation,
+    split_robot_observation,
+)
 from socialzoo.policies import ScriptedHuman
 from socialzoo.sim import (
     CrowdState,
@@ -208,8 +213,9 @@ def test_parallel_api_with_a_mixed_crowd(scenario):
                                  time_limit=5.0)
     parallel_api_test(env, num_cycles=40)
     obs, _ = env.reset(seed=0)
-    assert obs["robot"]["humans"].shape == (5, 7)
-    assert obs["human_2"]["self"].shape == (10,)
+    assert obs["robot"].shape == (9 + 7 * 5,) and obs["human_2"].shape == (16 + 7 * 4,)
+    assert split_robot_observation(obs["robot"])["humans"].shape == (5, 7)
+    assert split_human_observation(obs["human_2"])["self"].shape == (10,)
 
 
 def _episode(env, policy=None, steps: int = 30) -> np.ndarray:
@@ -220,7 +226,7 @@ def _episode(env, policy=None, steps: int = 30) -> np.ndarray:
         if policy is not None:
             actions.update({h: policy(obs[h], h) for h in obs if h != "robot"})
         obs, *_ = env.step(actions)
-        rows.append(obs["robot"]["humans"].copy())
+        rows.append(split_robot_observation(obs["robot"])["humans"].copy())
         if not env.agents:
             break
     return np.array(rows)
@@ -232,7 +238,7 @@ def test_scripted_human_policy_reproduces_a_mixed_crowd():
     policy = ScriptedHuman(env.config.human_model, env.config.human_model_params)
     np.testing.assert_array_equal(_episode(make()), _episode(env, policy))
     obs, _ = env.reset(seed=1)
-    own = np.stack([obs[h]["self"] for h in env.config.human_names])
+    own = np.stack([split_human_observation(obs[h])["self"] for h in env.config.human_names])
     np.testing.assert_allclose(policy.intent(own), env.core.scripted_intent()[0], atol=1e-6)
     with pytest.raises(ValueError, match="name the human"):
         policy(obs["human_0"])
@@ -256,13 +262,14 @@ def test_scripted_human_module_reproduces_a_mixed_crowd_under_torchrl():
         crowd.append(plain.core.state.position[0].copy())
     env = PettingZooWrapper(env=socialzoo.parallel_env(**options))
     still = TensorDictModule(lambda obs: obs[..., 2:4] * 0.0,
-                             in_keys=[("robot", "observation", "robot")],
+                             in_keys=[("robot", "observation")],
                              out_keys=[("robot", "action")])
     humans = TensorDictModule(ScriptedHumanModule(tuple(MIX)),
-                              in_keys=[("human", "observation", "self")],
+                              in_keys=[("human", "observation")],
                               out_keys=[("human", "action")])
     td = env.rollout(100, TensorDictSequential(still, humans), auto_reset=False,
                      tensordict=env.reset(seed=9))
-    seen = td["next", "human", "observation", "self"][..., :2].numpy().astype(np.float64)
+    seen = split_human_observation(td["next", "human", "observation"])["self"][..., :2]
+    seen = seen.numpy().astype(np.float64)
     assert seen.shape == np.shape(crowd)
     assert np.abs(seen - np.array(crowd)).max() <= 1e-6

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import socialzoo
+from socialzoo.envs import split_human_observation, split_robot_observation
 from socialzoo.envs.noise import noisy_relative
 
 
@@ -23,7 +24,7 @@ def _collect(sigma: float, episodes: int = 40, steps: int = 6):
             p, v = core.state.position[0], core.state.velocity[0]
             rel_p = p - core.robot.position[0]
             rel_v = v - core.robot.velocity[0]
-            seen = obs["robot"]["humans"]
+            seen = split_robot_observation(obs["robot"])["humans"]
             z_pos.append((seen[:, :2] - p) / np.linalg.norm(rel_p, axis=1, keepdims=True))
             z_vel.append((seen[:, 2:4] - v) / np.linalg.norm(rel_v, axis=1, keepdims=True))
             raw.append(np.c_[np.linalg.norm(rel_p, axis=1), np.abs(seen[:, :2] - p)])
@@ -53,16 +54,18 @@ def test_noise_leaves_the_other_features_and_the_humans_views_exact():
     for _ in range(4):
         obs, *_ = env.step({"robot": np.array([0.0, 0.6])})
     core, s = env.core, env.core.state
-    seen = obs["robot"]["humans"]
+    robot_obs = split_robot_observation(obs["robot"])
+    seen = robot_obs["humans"]
     assert np.all(seen[:, :4] != np.c_[s.position[0], s.velocity[0]])
     np.testing.assert_array_equal(seen[:, 4], s.radius[0])
     np.testing.assert_array_equal(seen[:, 5], s.heading[0])
     np.testing.assert_array_equal(seen[:, 6], s.angular_velocity[0])
-    np.testing.assert_array_equal(obs["robot"]["robot"][:2], core.robot.position[0])
+    np.testing.assert_array_equal(robot_obs["robot"][:2], core.robot.position[0])
     for i in range(4):
-        np.testing.assert_array_equal(obs[f"human_{i}"]["self"][:2], s.position[0, i])
+        human_obs = split_human_observation(obs[f"human_{i}"])
+        np.testing.assert_array_equal(human_obs["self"][:2], s.position[0, i])
         others = np.delete(np.arange(4), i)
-        np.testing.assert_array_equal(obs[f"human_{i}"]["others"][:, :2], s.position[0, others])
+        np.testing.assert_array_equal(human_obs["others"][:, :2], s.position[0, others])
     state = env.state()  # the global state is noise-free
     np.testing.assert_array_equal(state[9:].reshape(4, 10)[:, :2], s.position[0])
 
@@ -76,11 +79,12 @@ def _trajectory(noise: float, seed: int = 9, steps: int = 24):
     env = socialzoo.parallel_env(scenario="cc", human_model="hsfm", n_humans=5, noise=noise,
                                  obs_dtype="float64")
     obs, _ = env.reset(seed=seed)
-    crowd, seen, rewards = [env.core.state.position[0].copy()], [obs["robot"]["humans"]], []
+    crowd = [env.core.state.position[0].copy()]
+    seen, rewards = [split_robot_observation(obs["robot"])["humans"]], []
     for _ in range(steps):
         obs, rew, *_ = env.step({"robot": np.array([0.0, 0.7])})
         crowd.append(env.core.state.position[0].copy())
-        seen.append(obs["robot"]["humans"])
+        seen.append(split_robot_observation(obs["robot"])["humans"])
         rewards.append(rew["robot"])
         if not env.agents:
             break

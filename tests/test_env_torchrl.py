@@ -11,6 +11,7 @@ from torch import nn
 from torchrl.envs import PettingZooWrapper
 
 import socialzoo
+from socialzoo.envs import split_human_observation, split_robot_observation
 from socialzoo.policies import ScriptedHumanModule
 from socialzoo.sim import MODELS
 
@@ -31,13 +32,18 @@ class ConstantAction(nn.Module):
 
 
 def robot_module(action=(0.0, 0.9)) -> TensorDictModule:
-    return TensorDictModule(ConstantAction(action), in_keys=[("robot", "observation", "robot")],
+    return TensorDictModule(ConstantAction(action), in_keys=[("robot", "observation")],
                             out_keys=[("robot", "action")])
 
 
 def human_module(model: str) -> TensorDictModule:
-    return TensorDictModule(ScriptedHumanModule(model), in_keys=[("human", "observation", "self")],
+    return TensorDictModule(ScriptedHumanModule(model), in_keys=[("human", "observation")],
                             out_keys=[("human", "action")])
+
+
+def _self(observation: torch.Tensor) -> torch.Tensor:
+    """The humans' own features [..., 10] of their flat observations [..., L]."""
+    return split_human_observation(observation)["self"]
 
 
 def wrap(**options) -> PettingZooWrapper:
@@ -48,11 +54,15 @@ def test_wrapper_groups_and_specs():
     env = wrap(n_humans=3)
     assert env.group_map == {"robot": ["robot"], "human": ["human_0", "human_1", "human_2"]}
     obs = env.observation_spec
-    assert obs["robot", "observation", "robot"].shape == (1, 9)
-    assert obs["robot", "observation", "humans"].shape == (1, 3, 7)
-    assert obs["human", "observation", "self"].shape == (3, 10)
-    assert obs["human", "observation", "robot"].shape == (3, 6)
-    assert obs["human", "observation", "others"].shape == (3, 2, 7)
+    assert obs["robot", "observation"].shape == (1, 9 + 7 * 3)
+    assert obs["human", "observation"].shape == (3, 16 + 7 * 2)
+    robot = split_robot_observation(obs["robot", "observation"].zero())
+    assert robot["robot"].shape == (1, 9)
+    assert robot["humans"].shape == (1, 3, 7)
+    human = split_human_observation(obs["human", "observation"].zero())
+    assert human["self"].shape == (3, 10)
+    assert human["robot"].shape == (3, 6)
+    assert human["others"].shape == (3, 2, 7)
     assert env.full_action_spec["robot", "action"].shape == (1, 2)
     assert env.full_action_spec["human", "action"].shape == (3, 2)
 
@@ -92,7 +102,7 @@ def test_scripted_human_module_reproduces_the_default_crowd(model):
     env = wrap(**options)
     policy = TensorDictSequential(robot_module(action), human_module(model))
     td = env.rollout(400, policy, auto_reset=False, tensordict=env.reset(seed=SEED))
-    seen = td["next", "human", "observation", "self"][..., :2].numpy().astype(np.float64)
+    seen = _self(td["next", "human", "observation"])[..., :2].numpy().astype(np.float64)
     assert seen.shape == crowd.shape
     assert np.abs(seen - crowd).max() <= 1e-6
     np.testing.assert_allclose(td["next", "robot", "reward"][:, 0, 0].numpy(), robot_rewards,
@@ -107,14 +117,14 @@ def test_swapping_the_human_module_hands_the_crowd_over():
     options = {"scenario": "cc", "human_model": "sfm", "robot_visible": False,
                "time_limit": 4.0}
     walkers = TensorDictModule(ConstantAction((0.5, 0.0)),
-                               in_keys=[("human", "observation", "self")],
+                               in_keys=[("human", "observation")],
                                out_keys=[("human", "action")])
     env = wrap(n_humans=1, **options)
     td = env.rollout(100, TensorDictSequential(robot_module((0.0, 0.0)), walkers),
                      auto_reset=False, tensordict=env.reset(seed=SEED))
     assert td.batch_size[0] == 16
     # a lone SFM human relaxes to the commanded velocity (tau = 0.5 s; 4 s is 8 tau)
-    velocity = td["next", "human", "observation", "self"][-1, 0, 2:4].numpy()
+    velocity = _self(td["next", "human", "observation"])[-1, 0, 2:4].numpy()
     np.testing.assert_allclose(velocity, [0.5, 0.0], atol=1e-3)
     crowd = wrap(n_humans=4, **options)
     moved = crowd.rollout(100, TensorDictSequential(robot_module((0.0, 0.0)), walkers),
@@ -122,9 +132,9 @@ def test_swapping_the_human_module_hands_the_crowd_over():
     ref = crowd.rollout(100, TensorDictSequential(robot_module((0.0, 0.0)),
                                                   human_module("sfm")),
                         auto_reset=False, tensordict=crowd.reset(seed=SEED))
-    start = ref["human", "observation", "self"][0, :, :2].numpy()
-    np.testing.assert_array_equal(moved["human", "observation", "self"][0, :, :2].numpy(), start)
-    ends = [r["next", "human", "observation", "self"][-1, :, :2].numpy() for r in (moved, ref)]
+    start = _self(ref["human", "observation"])[0, :, :2].numpy()
+    np.testing.assert_array_equal(_self(moved["human", "observation"])[0, :, :2].numpy(), start)
+    ends = [_self(r["next", "human", "observation"])[-1, :, :2].numpy() for r in (moved, ref)]
     assert np.linalg.norm(ends[0] - ends[1], axis=1).min() > 1.0
     # the pair forces cancel in the sum, so the walkers' centre went as commanded:
     # about 0.5 m/s * (4 s - tau) along +x

@@ -23,8 +23,7 @@ def test_every_policy_faces_the_identical_episodes():
     a, _ = first.reset(seed=1003)
     b, _ = second.reset(seed=1003)
     for agent in a:
-        for key in a[agent]:
-            np.testing.assert_array_equal(a[agent][key], b[agent][key])
+        np.testing.assert_array_equal(a[agent], b[agent])
 
 
 def test_rows_carry_setting_seed_and_metrics(tmp_path):

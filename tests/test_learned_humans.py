@@ -13,6 +13,7 @@ from pettingzoo.test import parallel_api_test
 
 import socialzoo
 from socialzoo.crowd_metrics import crowd_disturbance, crowd_metrics
+from socialzoo.envs import split_human_observation
 from socialzoo.envs.config import HUMAN_REWARD_LEARNED, EnvConfig
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.metrics import EpisodeRecord
@@ -52,7 +53,8 @@ def test_humans_only_episode_ends_when_every_human_reached_its_first_goal():
     assert env.config.robot_visible is False
     obs, _ = env.reset(seed=1)
     assert set(obs) == set(env.possible_agents)
-    np.testing.assert_array_equal(obs["human_0"]["robot"], 0.0)  # the robot is not seen
+    # the robot is not seen
+    np.testing.assert_array_equal(split_human_observation(obs["human_0"])["robot"], 0.0)
     with pytest.raises(ValueError, match="robot"):
         env.step({"robot": np.zeros(2)})
     returns = dict.fromkeys(env.possible_agents, 0.0)
@@ -86,10 +88,11 @@ def test_default_human_reward_is_unchanged_with_the_robot():
     env = socialzoo.parallel_env(n_humans=2, human_model="sfm", robot_visible=False,
                                  obs_dtype="float64")
     obs, _ = env.reset(seed=6)
-    own = obs["human_1"]["self"]
+    own = split_human_observation(obs["human_1"])["self"]
     before = np.linalg.norm(own[4:6] - own[:2])
     obs, rewards, *_ = env.step({"robot": np.zeros(2), "human_1": np.array([0.0, 1.0])})
-    after = np.linalg.norm(obs["human_1"]["self"][4:6] - obs["human_1"]["self"][:2])
+    own = split_human_observation(obs["human_1"])["self"]
+    after = np.linalg.norm(own[4:6] - own[:2])
     assert rewards["human_1"] == pytest.approx(before - after, abs=1e-12)
     assert rewards["human_0"] == 0.0
 

@@ -2,12 +2,14 @@
 single-agent Gymnasium view and the batched engine they share."""
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import (
+from socialzoo.envs.core import SocialNavCore
+from socialzoo.envs.observations import (
     AGENT_FEATURES,
     HUMAN_ROBOT_FEATURES,
     HUMAN_SELF_FEATURES,
     ROBOT_FEATURES,
-    SocialNavCore,
+    split_human_observation,
+    split_robot_observation,
 )
 from socialzoo.envs.parallel import SocialNavParallelEnv
 from socialzoo.envs.robot import discrete_action_set
@@ -21,4 +23,6 @@ __all__ = [
     "SocialNavCore",
     "SocialNavParallelEnv",
     "discrete_action_set",
+    "split_human_observation",
+    "split_robot_observation",
 ]

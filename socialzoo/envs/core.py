@@ -37,6 +37,22 @@ from socialzoo.envs.kernels import (
     robot_features,
 )
 from socialzoo.envs.noise import noisy_relative
+from socialzoo.envs.observations import (  # noqa: F401  (the layout, re-exported)
+    AGENT_FEATURES,
+    HUMAN_POSITION,
+    HUMAN_RADIUS,
+    HUMAN_ROBOT_FEATURES,
+    HUMAN_SELF_FEATURES,
+    HUMAN_VELOCITY,
+    ROBOT_FEATURES,
+    ROBOT_GOAL,
+    ROBOT_POSITION,
+    ROBOT_RADIUS,
+    ROBOT_V_MAX,
+    ROBOT_VELOCITY,
+    human_observation_size,
+    robot_observation_size,
+)
 from socialzoo.envs.reward import NONE, OUTCOME_NAMES, SUCCESS, TIMEOUT, lookahead_min_distance
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
 from socialzoo.metrics import EpisodeRecord
@@ -45,27 +61,6 @@ from socialzoo.sim import CrowdState, Drive, RobotState, make_crowd_model, pack_
 from socialzoo.sim.models import SteppedModel
 from socialzoo.sim.obstacles import PackedObstacles
 from socialzoo.sim.substep import thread_chunks
-
-#: Features of the robot's own state in its observation (world frame, SI units).
-ROBOT_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading")
-#: Features of every observed agent (a human, as seen by the robot or by another human).
-AGENT_FEATURES = ("px", "py", "vx", "vy", "radius", "heading", "omega")
-#: Features of a human's own state in its observation.
-HUMAN_SELF_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading",
-                       "omega")
-#: Features of the robot in a human's observation (all 0 when the robot is invisible).
-HUMAN_ROBOT_FEATURES = ("px", "py", "vx", "vy", "radius", "visible")
-
-#: Where the quantities policies read sit in the robot's own features ...
-ROBOT_POSITION = slice(ROBOT_FEATURES.index("px"), ROBOT_FEATURES.index("py") + 1)
-ROBOT_VELOCITY = slice(ROBOT_FEATURES.index("vx"), ROBOT_FEATURES.index("vy") + 1)
-ROBOT_GOAL = slice(ROBOT_FEATURES.index("gx"), ROBOT_FEATURES.index("gy") + 1)
-ROBOT_RADIUS = ROBOT_FEATURES.index("radius")
-ROBOT_V_MAX = ROBOT_FEATURES.index("v_max")
-#: ... and in each observed human's.
-HUMAN_POSITION = slice(AGENT_FEATURES.index("px"), AGENT_FEATURES.index("py") + 1)
-HUMAN_VELOCITY = slice(AGENT_FEATURES.index("vx"), AGENT_FEATURES.index("vy") + 1)
-HUMAN_RADIUS = AGENT_FEATURES.index("radius")
 
 #: An external human action within this distance (m/s) of the scripted intent is treated
 #: as scripted (covers float32 round-off of observations and actions).
@@ -148,9 +143,7 @@ class SocialNavCore:
         # (kernels.finish_recorded_step) on these buffers of self._records[0]
         self._fused_record = record and b == 1
         self._record_buffers: tuple[np.ndarray, ...] | None = None
-        self._obs_shapes = ((b, len(ROBOT_FEATURES)), (b, n, len(AGENT_FEATURES)),
-                            (b, n, len(HUMAN_SELF_FEATURES)), (b, n, len(HUMAN_ROBOT_FEATURES)),
-                            (b, n, max(n - 1, 0), len(AGENT_FEATURES)))
+        self._obs_shapes = ((b, robot_observation_size(n)), (b, n, human_observation_size(n)))
         self.finished_records: list[EpisodeRecord | None] = [None] * b
         # humans-only mode (config.robot False) and the per-human bookkeeping of
         # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
@@ -537,27 +530,22 @@ class SocialNavCore:
         agent_features(position, velocity, s.radius, s.heading, s.angular_velocity, humans)
         return robot, humans
 
-    def observations(self, dtype=np.float64) -> tuple[np.ndarray, ...]:
-        """:meth:`robot_observation` (noisy) and :meth:`human_observation` in one kernel call:
-        (robot [B, 9], humans [B, N, 7], self [B, N, 10], robot [B, N, 6], others
-        [B, N, N-1, 7]), new arrays."""
+    def observations(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
+        """Every agent's flat observation (:mod:`socialzoo.envs.observations`) in one kernel
+        call: (robot [B, 9 + 7N] with the configured noise, humans [B, N, 16 + 7(N-1)]),
+        new arrays."""
         cfg = self.config
         s, r = self.state, self.robot
         position, velocity = s.position, s.velocity
         if cfg.noise > 0 and self.n_humans:
             position, velocity = noisy_relative(self.noise_rngs, r.position, r.velocity,
                                                 position, velocity, cfg.noise)
-        shapes = self._obs_shapes
-        robot = np.empty(shapes[0], dtype=dtype)
-        humans = np.empty(shapes[1], dtype=dtype)
-        own = np.empty(shapes[2], dtype=dtype)
-        seen_robot = np.empty(shapes[3], dtype=dtype)
-        others = np.empty(shapes[4], dtype=dtype)
+        robot = np.empty(self._obs_shapes[0], dtype=dtype)
+        humans = np.empty(self._obs_shapes[1], dtype=dtype)
         observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
                 self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
-                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity, robot, humans, own,
-                seen_robot, others)
-        return robot, humans, own, seen_robot, others
+                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity, robot, humans)
+        return robot, humans
 
     def human_observation(self, dtype=np.float64
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,9 +1,10 @@
 """Single-agent Gymnasium view: the robot only, the crowd scripted.
 
 ``gymnasium.make("socialzoo/SocialNav-v0", scenario="pt", n_humans=10)`` (registered when
-``socialzoo`` is imported). The observation is the robot's flat vector: its 9 own
-features then 7 per human (see :mod:`socialzoo.envs.core`); the action is the robot's;
-``info`` carries the same keys as the ParallelEnv's ``infos["robot"]``.
+``socialzoo`` is imported). The observation is the robot's flat vector, as in the
+ParallelEnv: its 9 own features then 7 per human (:mod:`socialzoo.envs.observations`);
+the action is the robot's; ``info`` carries the same keys as the ParallelEnv's
+``infos["robot"]``.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ class SocialNavGymEnv(gymnasium.Env):
             raise ValueError("the Gymnasium view renders only render_mode='rgb_array'")
         self.render_mode = self.config.render_mode
         self.core = SocialNavCore(self.config, batch_size=1, record=True)
-        self.observation_space = sz_spaces.robot_flat_observation_space(self.config)
+        self.observation_space = sz_spaces.robot_observation_space(self.config)
         self.action_space = sz_spaces.robot_action_space(self.config)
         self._dtype = np.dtype(self.config.obs_dtype)
 

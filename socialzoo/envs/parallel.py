@@ -11,6 +11,11 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
   to hand those humans to an external or learned policy. ``external_humans=[...]`` makes
   the env *require* actions for the named humans. An action equal to the scripted intent
   (:class:`socialzoo.policies.ScriptedHuman`) is tracked exactly as the scripted crowd.
+* Observations are flat vectors (float32 by default): the robot's ``[9 + 7N]`` (its own
+  features, then each human as it sees them), a human's ``[16 + 7(N-1)]`` (its own
+  features, the robot's, then every other human's);
+  ``socialzoo.envs.split_robot_observation`` / ``split_human_observation`` give the
+  structured views. The layout is in :mod:`socialzoo.envs.observations`.
 * An episode ends for all agents at once (robot collision, goal, or time limit); humans
   never end on their own. Rewards: the robot's per :mod:`socialzoo.envs.reward`; humans get
   0 unless externally driven (progress to their goal, -0.25 per overlap).
@@ -207,16 +212,13 @@ class SocialNavParallelEnv(ParallelEnv):
         """The :class:`~socialzoo.metrics.EpisodeRecord` of the last finished episode."""
         return self.core.finished_records[0]
 
-    def _observations(self) -> dict[str, Any]:
-        """Every agent's observation: views into this step's new arrays (the next step
-        writes new ones, so a caller may keep or modify them)."""
-        robot, humans, own, seen_robot, others = self.core.observations(dtype=self._dtype)
-        obs: dict[str, Any] = {"robot": {"robot": robot[0], "humans": humans[0]}} \
-            if self._has_robot else {}
-        # iterating the arrays makes the per-human row views in C, as cheap as views get
-        for name, mine, seen, rest in zip(self._human_names, own[0], seen_robot[0],
-                                          others[0], strict=True):
-            obs[name] = {"self": mine, "robot": seen, "others": rest}
+    def _observations(self) -> dict[str, np.ndarray]:
+        """Every agent's flat observation (:mod:`socialzoo.envs.observations`): rows of
+        this step's new arrays (the next step writes new ones, so a caller may keep or
+        modify them)."""
+        robot, humans = self.core.observations(dtype=self._dtype)
+        obs: dict[str, np.ndarray] = {"robot": robot[0]} if self._has_robot else {}
+        obs.update(zip(self._human_names, humans[0], strict=True))  # row views, made in C
         return obs
 
     def state(self) -> np.ndarray:

@@ -8,12 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import (
-    AGENT_FEATURES,
-    HUMAN_ROBOT_FEATURES,
-    HUMAN_SELF_FEATURES,
-    ROBOT_FEATURES,
-)
+from socialzoo.envs.observations import human_observation_size, robot_observation_size
 from socialzoo.envs.robot import N_HEADINGS, N_SPEEDS
 from socialzoo.scenarios.base import RANDOM_V_MAX_RANGE
 
@@ -24,27 +19,14 @@ def _box(shape: tuple[int, ...], dtype: np.dtype) -> spaces.Box:
     return spaces.Box(-np.inf, np.inf, shape=shape, dtype=dtype)
 
 
-def robot_observation_space(cfg: EnvConfig) -> spaces.Dict:
-    """``{"robot": [9] (ROBOT_FEATURES), "humans": [N, 7] (AGENT_FEATURES)}``."""
-    dtype = np.dtype(cfg.obs_dtype)
-    return spaces.Dict({"robot": _box((len(ROBOT_FEATURES),), dtype),
-                        "humans": _box((cfg.n_humans, len(AGENT_FEATURES)), dtype)})
+def robot_observation_space(cfg: EnvConfig) -> spaces.Box:
+    """The robot's flat observation ``[9 + 7N]`` (:mod:`socialzoo.envs.observations`)."""
+    return _box((robot_observation_size(cfg.n_humans),), np.dtype(cfg.obs_dtype))
 
 
-def robot_flat_observation_space(cfg: EnvConfig) -> spaces.Box:
-    """The robot observation as one vector: robot features, then each human's."""
-    dtype = np.dtype(cfg.obs_dtype)
-    return _box((len(ROBOT_FEATURES) + cfg.n_humans * len(AGENT_FEATURES),), dtype)
-
-
-def human_observation_space(cfg: EnvConfig) -> spaces.Dict:
-    """``{"self": [10], "robot": [6], "others": [N-1, 7]}`` (see the feature tuples)."""
-    dtype = np.dtype(cfg.obs_dtype)
-    return spaces.Dict({
-        "self": _box((len(HUMAN_SELF_FEATURES),), dtype),
-        "robot": _box((len(HUMAN_ROBOT_FEATURES),), dtype),
-        "others": _box((max(cfg.n_humans - 1, 0), len(AGENT_FEATURES)), dtype),
-    })
+def human_observation_space(cfg: EnvConfig) -> spaces.Box:
+    """A human's flat observation ``[16 + 7(N-1)]`` (:mod:`socialzoo.envs.observations`)."""
+    return _box((human_observation_size(cfg.n_humans),), np.dtype(cfg.obs_dtype))
 
 
 def robot_action_space(cfg: EnvConfig) -> spaces.Space:

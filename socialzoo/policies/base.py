@@ -1,8 +1,9 @@
 """The one interface every robot policy implements, and the registry ``evaluate.py`` uses.
 
 A robot policy maps the robot's observation (the ``"robot"`` entry of the ParallelEnv's
-observations: ``{"robot": [9], "humans": [N, 7]}``, see :mod:`socialzoo.envs.core`) to an
-action, and is told when a new episode starts::
+observations: the flat vector [9 + 7N], or its structured view ``{"robot": [9], "humans":
+[N, 7]}``, see :mod:`socialzoo.envs.observations`) to an action, and is told when a new
+episode starts::
 
     policy = make_policy("ssp")
     policy.reset(env.config)
@@ -13,13 +14,13 @@ from __future__ import annotations
 
 import inspect
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import (  # noqa: F401  (re-exported for policies)
+from socialzoo.envs.observations import (  # noqa: F401  (re-exported for policies)
     HUMAN_POSITION,
     HUMAN_RADIUS,
     HUMAN_VELOCITY,
@@ -28,6 +29,8 @@ from socialzoo.envs.core import (  # noqa: F401  (re-exported for policies)
     ROBOT_RADIUS,
     ROBOT_V_MAX,
     ROBOT_VELOCITY,
+    RobotObservation,
+    robot_parts,
 )
 
 POLICIES: dict[str, type[RobotPolicy]] = {}
@@ -86,8 +89,9 @@ class RobotPolicy(ABC):
                 "train_human_model": str((config.get("human_model") or {}).get("name", ""))}
 
     @abstractmethod
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The robot's action for its observation ``{"robot": [9], "humans": [N, 7]}``."""
+    def act(self, observation: RobotObservation) -> np.ndarray:
+        """The robot's action for its observation: the flat vector [9 + 7N] or
+        ``{"robot": [9], "humans": [N, 7]}`` (read it with :func:`robot_parts`)."""
 
     def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
         """Actions [B, ...] for B observations ``robot`` [B, 9], ``humans`` [B, N, 7].
@@ -109,9 +113,8 @@ def goal_velocity(robot: np.ndarray) -> np.ndarray:
     return float(robot[ROBOT_V_MAX]) * offset / distance
 
 
-def surface_distances(observation: Mapping[str, np.ndarray]) -> np.ndarray:
+def surface_distances(observation: RobotObservation) -> np.ndarray:
     """[N] surface distances (m) from the robot to each observed human."""
-    robot = observation["robot"].astype(np.float64)
-    humans = observation["humans"].astype(np.float64)
+    robot, humans = (part.astype(np.float64) for part in robot_parts(observation))
     offset = humans[:, HUMAN_POSITION] - robot[ROBOT_POSITION]
     return np.hypot(offset[:, 0], offset[:, 1]) - humans[:, HUMAN_RADIUS] - robot[ROBOT_RADIUS]

@@ -15,9 +15,11 @@ from socialzoo.policies.base import (
     ROBOT_RADIUS,
     ROBOT_V_MAX,
     ROBOT_VELOCITY,
+    RobotObservation,
     RobotPolicy,
     goal_velocity,
     register_policy,
+    robot_parts,
     surface_distances,
 )
 
@@ -26,8 +28,8 @@ from socialzoo.policies.base import (
 class BlindPolicy(RobotPolicy):
     """BP: straight to the goal at v_max, ignoring the humans."""
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        return goal_velocity(observation["robot"])
+    def act(self, observation: RobotObservation) -> np.ndarray:
+        return goal_velocity(robot_parts(observation)[0])
 
 
 @register_policy("ssp")
@@ -40,11 +42,11 @@ class SimpleSafetyPolicy(RobotPolicy):
             raise ValueError(f"safety_distance must be >= 0 (m), got {safety_distance!r}")
         self.safety_distance = float(safety_distance)
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: RobotObservation) -> np.ndarray:
         gaps = surface_distances(observation)
         if gaps.size and gaps.min() < self.safety_distance:
             return np.zeros(2)
-        return goal_velocity(observation["robot"])
+        return goal_velocity(robot_parts(observation)[0])
 
 
 @register_policy("orca")
@@ -73,9 +75,8 @@ class OrcaRobotPolicy(RobotPolicy):
         self.time_step = time_step
         self.params = dict(params or {})
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        robot = observation["robot"].astype(np.float64)
-        humans = observation["humans"].astype(np.float64)
+    def act(self, observation: RobotObservation) -> np.ndarray:
+        robot, humans = (part.astype(np.float64) for part in robot_parts(observation))
         v_max = float(robot[ROBOT_V_MAX])
         offset = robot[ROBOT_GOAL] - robot[ROBOT_POSITION]
         distance = float(np.hypot(offset[0], offset[1]))

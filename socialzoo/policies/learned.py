@@ -14,12 +14,11 @@ crowd's motion model as the reference's test runs did.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 import torch
 
 from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.observations import RobotObservation, robot_parts
 from socialzoo.policies.base import RobotPolicy, register_policy
 from socialzoo.policies.cadrl import CADRLValueNet
 from socialzoo.policies.joint_state import joint_state
@@ -90,15 +89,14 @@ class LearnedValuePolicy(RobotPolicy):
             return self.predictor.from_core(core)
         return self.predictor.from_observation(humans)
 
-    def action_values(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def action_values(self, observation: RobotObservation) -> np.ndarray:
         """Look-ahead values [81] of the actions for one observation."""
         if self.planner is None:
             raise RuntimeError("call reset(config) before act()")
-        robot = np.asarray(observation["robot"], dtype=np.float64)[None]
-        humans = np.asarray(observation["humans"], dtype=np.float64)[None]
+        robot, humans = (part.astype(np.float64)[None] for part in robot_parts(observation))
         return self.planner.evaluate(robot, humans, *self._next_humans(humans)).values[0]
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: RobotObservation) -> np.ndarray:
         index = int(np.argmax(self.action_values(observation)))
         if self.config.action_type == "discrete":
             return np.int64(index)
@@ -124,16 +122,16 @@ class LearnedValuePolicy(RobotPolicy):
             return index.astype(np.int64)
         return self.planner.action_set[index].copy()
 
-    def value(self, observation: Mapping[str, np.ndarray]) -> float:
+    def value(self, observation: RobotObservation) -> float:
         """V(s) of the current joint state."""
         states = self._joint(observation)
         with torch.no_grad():
             return float(self.network(states)[0, 0])
 
     @staticmethod
-    def _joint(observation: Mapping[str, np.ndarray]) -> torch.Tensor:
-        robot = torch.as_tensor(np.asarray(observation["robot"]), dtype=torch.float32)[None]
-        humans = torch.as_tensor(np.asarray(observation["humans"]), dtype=torch.float32)[None]
+    def _joint(observation: RobotObservation) -> torch.Tensor:
+        robot, humans = (torch.as_tensor(part, dtype=torch.float32)[None]
+                         for part in robot_parts(observation))
         return joint_state(robot, humans)
 
 
@@ -150,7 +148,7 @@ class SARLPolicy(LearnedValuePolicy):
 
     network_kind = "sarl"
 
-    def attention_weights(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def attention_weights(self, observation: RobotObservation) -> np.ndarray:
         """The attention weights [N] of the humans in the current joint state."""
         return self.network.attention_weights(self._joint(observation))[0].numpy()
 

@@ -14,13 +14,17 @@ Acting is greedy (arg-max of the logits, the study's test-time rule);
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from functools import lru_cache
 
 import numpy as np
 import torch
 
-from socialzoo.envs.core import ROBOT_GOAL, ROBOT_POSITION
+from socialzoo.envs.observations import (
+    ROBOT_GOAL,
+    ROBOT_POSITION,
+    RobotObservation,
+    robot_parts,
+)
 from socialzoo.envs.robot import discrete_action_set
 from socialzoo.policies.base import RobotPolicy, register_policy
 from socialzoo.policies.lstm_rl import LSTMRLActorCritic, padded_joint_state
@@ -93,24 +97,24 @@ class LSTMRLPolicy(RobotPolicy):
                              f"{type(network).__name__}")
         self.network = network.eval()
 
-    def _state(self, observation: Mapping[str, np.ndarray]) -> torch.Tensor:
-        robot = torch.as_tensor(np.asarray(observation["robot"]), dtype=torch.float32)[None]
-        humans = torch.as_tensor(np.asarray(observation["humans"]), dtype=torch.float32)[None]
+    def _state(self, observation: RobotObservation) -> torch.Tensor:
+        robot, humans = (torch.as_tensor(part, dtype=torch.float32)[None]
+                         for part in robot_parts(observation))
         return padded_joint_state(robot, humans)
 
-    def probabilities(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def probabilities(self, observation: RobotObservation) -> np.ndarray:
         """The policy's distribution [81] over the goal-frame actions."""
         with torch.inference_mode():
             return self.network.probabilities(self._state(observation))[0].double().numpy()
 
-    def value(self, observation: Mapping[str, np.ndarray]) -> float:
+    def value(self, observation: RobotObservation) -> float:
         """V(s) of the current joint state."""
         with torch.inference_mode():
             return float(self.network.value(self._state(observation))[0, 0])
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: RobotObservation) -> np.ndarray:
         with torch.inference_mode():
             logits, _ = self.network(self._state(observation))
         index = int(torch.argmax(logits[0]))
-        robot = np.asarray(observation["robot"], dtype=np.float64)
+        robot = robot_parts(observation)[0].astype(np.float64)
         return world_velocity(robot, np.int64(index), self.config.robot_v_max)

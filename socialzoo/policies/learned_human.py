@@ -1,8 +1,9 @@
 """The learned crowd: observation features, the shared human actor, and the env driver.
 
 One shared-parameter policy drives every learned human (the ``human`` group). Per human it
-reads a fixed-size feature vector built from that human's env observation
-(``{"self": [10], "robot": [6], "others": [N-1, 7]}``), in its **goal frame** (x toward its
+reads a fixed-size feature vector built from that human's env observation (its parts
+``self`` [10], ``robot`` [6] and ``others`` [N-1, 7], see
+:func:`socialzoo.envs.split_human_observation`), in its **goal frame** (x toward its
 current goal, y to its left), so the same weights run at any crowd size:
 
 * own (5): distance to its goal (m), its velocity (vx', vy', m/s), v0 (m/s), radius (m);

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from socialzoo.envs.core import HUMAN_SELF_FEATURES
+from socialzoo.envs.observations import HUMAN_SELF_FEATURES, human_self
 from socialzoo.sim import MixedModel, MotionModel, make_crowd_model
 
 _PX, _PY = HUMAN_SELF_FEATURES.index("px"), HUMAN_SELF_FEATURES.index("py")
@@ -38,15 +38,17 @@ class ScriptedHuman:
         self.model = make_crowd_model(human_model, params)
 
     def intent(self, own: np.ndarray) -> np.ndarray:
-        """Intents [..., 2] from human self-features [..., 10] (HUMAN_SELF_FEATURES); for
-        mixed models ``own`` holds every human, [..., N, 10] in index order."""
+        """Intents [..., 2] from human self-features [..., 10] (HUMAN_SELF_FEATURES; whole
+        flat observations work too, only their first 10 entries are read); for mixed
+        models ``own`` holds every human, [..., N, 10] in index order."""
         return _intent(self.model, own)
 
-    def __call__(self, observation: Mapping[str, np.ndarray], agent: str | None = None
-                 ) -> np.ndarray:
-        """The action for one human's observation dict (its ``"self"`` entry is read);
-        with mixed models ``agent`` ("human_i") names the human, whose model is used."""
-        own = observation["self"]
+    def __call__(self, observation: np.ndarray | Mapping[str, np.ndarray],
+                 agent: str | None = None) -> np.ndarray:
+        """The action for one human's observation (its flat vector or its structured view;
+        only its own features are read); with mixed models ``agent`` ("human_i") names the
+        human, whose model is used."""
+        own = human_self(observation)
         model = self.model
         if isinstance(model, MixedModel) and np.ndim(own) == 1:
             model = model.models[model.owner[_agent_index(agent, model)]]
@@ -72,12 +74,12 @@ def _agent_index(agent: str | None, model: MixedModel) -> int:
 
 
 class ScriptedHumanModule(nn.Module):
-    """:class:`ScriptedHuman` as a torch module: self-features [..., 10] -> actions [..., 2].
+    """:class:`ScriptedHuman` as a torch module: human observations [..., 16 + 7(N-1)] (or
+    their self-features [..., 10]) -> actions [..., 2].
 
-    With mixed models the self-features hold the whole group, [..., N, 10]. Wrap it for
-    torchrl's ``human`` group, e.g.
-    ``TensorDictModule(ScriptedHumanModule("hsfm"), in_keys=[("human", "observation", "self")],
-    out_keys=[("human", "action")])``.
+    With mixed models the input holds the whole group, [..., N, L]. Wrap it for torchrl's
+    ``human`` group, e.g. ``TensorDictModule(ScriptedHumanModule("hsfm"),
+    in_keys=[("human", "observation")], out_keys=[("human", "action")])``.
     """
 
     def __init__(self, human_model: str | Sequence[str] = "hsfm",
@@ -85,6 +87,6 @@ class ScriptedHumanModule(nn.Module):
         super().__init__()
         self.policy = ScriptedHuman(human_model, params)
 
-    def forward(self, own: torch.Tensor) -> torch.Tensor:
-        intent = self.policy.intent(own.detach().cpu().numpy())
-        return torch.as_tensor(intent, dtype=own.dtype, device=own.device)
+    def forward(self, observation: torch.Tensor) -> torch.Tensor:
+        intent = self.policy.intent(observation.detach().cpu().numpy())
+        return torch.as_tensor(intent, dtype=observation.dtype, device=observation.device)
