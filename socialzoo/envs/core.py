@@ -527,7 +527,8 @@ class SocialNavCore:
                                                 self.robot.velocity, position, velocity,
                                                 cfg.noise)
         humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
-        agent_features(position, velocity, s.radius, s.heading, s.angular_velocity, humans)
+        agent_features(position, velocity, s.radius, s.heading, s.angular_velocity,
+                       humans.reshape(b, n * len(AGENT_FEATURES)))
         return robot, humans
 
     def observations(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
@@ -557,7 +558,8 @@ class SocialNavCore:
         others = np.empty((b, n, max(n - 1, 0), len(AGENT_FEATURES)), dtype=dtype)
         human_features(s.position, s.velocity, s.goal, s.radius, s.v_max, s.heading,
                        s.angular_velocity, self.robot.position, self.robot.velocity,
-                       self.robot.radius, self.robot.visible, own, seen_robot, others)
+                       self.robot.radius, self.robot.visible, own, seen_robot,
+                       others.reshape(b, n, others.shape[2] * len(AGENT_FEATURES)))
         return own, seen_robot, others
 
 

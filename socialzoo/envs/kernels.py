@@ -76,76 +76,39 @@ def step_outcome(distance, reached, timed_out, collided, success_reward, collisi
     return reward, outcome
 
 
-# -- observation rows: one writer per block, shared by the structured and flat layouts --
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _put_robot(row, at, b, robot_pos, robot_vel, robot_goal, robot_radius, v_max, heading):
-    """ROBOT_FEATURES of episode b into ``row[at:at + 9]``."""
-    row[at] = robot_pos[b, 0]
-    row[at + 1] = robot_pos[b, 1]
-    row[at + 2] = robot_vel[b, 0]
-    row[at + 3] = robot_vel[b, 1]
-    row[at + 4] = robot_goal[b, 0]
-    row[at + 5] = robot_goal[b, 1]
-    row[at + 6] = robot_radius[b]
-    row[at + 7] = v_max
-    row[at + 8] = heading[b]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _put_agent(row, at, b, j, position, velocity, radius, heading, omega):
-    """AGENT_FEATURES of human j of episode b into ``row[at:at + 7]``."""
-    row[at] = position[b, j, 0]
-    row[at + 1] = position[b, j, 1]
-    row[at + 2] = velocity[b, j, 0]
-    row[at + 3] = velocity[b, j, 1]
-    row[at + 4] = radius[b, j]
-    row[at + 5] = heading[b, j]
-    row[at + 6] = omega[b, j]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _put_self(row, at, b, i, position, velocity, goal, radius, v_max, heading, omega):
-    """HUMAN_SELF_FEATURES of human i of episode b into ``row[at:at + 10]``."""
-    row[at] = position[b, i, 0]
-    row[at + 1] = position[b, i, 1]
-    row[at + 2] = velocity[b, i, 0]
-    row[at + 3] = velocity[b, i, 1]
-    row[at + 4] = goal[b, i, 0]
-    row[at + 5] = goal[b, i, 1]
-    row[at + 6] = radius[b, i]
-    row[at + 7] = v_max[b, i]
-    row[at + 8] = heading[b, i]
-    row[at + 9] = omega[b, i]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _put_seen_robot(row, at, b, robot_pos, robot_vel, robot_radius, robot_visible):
-    """HUMAN_ROBOT_FEATURES of episode b's robot into ``row[at:at + 6]`` (zeros when it
-    is invisible)."""
-    visible = robot_visible[b]
-    row[at] = robot_pos[b, 0] if visible else 0.0
-    row[at + 1] = robot_pos[b, 1] if visible else 0.0
-    row[at + 2] = robot_vel[b, 0] if visible else 0.0
-    row[at + 3] = robot_vel[b, 1] if visible else 0.0
-    row[at + 4] = robot_radius[b] if visible else 0.0
-    row[at + 5] = 1.0 if visible else 0.0
-
+# -- observations: one kernel per block, writing where it is told --------------------------
+# Written out with plain indexing: helpers taking row views cost a view and its reference
+# counting per call, which tripled the batched human observations.
 
 @nb.njit(cache=True, error_model="numpy")
 def robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, heading, out):
     """Fill ``out`` [B, 9] with ROBOT_FEATURES."""
     for b in range(robot_pos.shape[0]):
-        _put_robot(out[b], 0, b, robot_pos, robot_vel, robot_goal, robot_radius, v_max,
-                   heading)
+        out[b, 0] = robot_pos[b, 0]
+        out[b, 1] = robot_pos[b, 1]
+        out[b, 2] = robot_vel[b, 0]
+        out[b, 3] = robot_vel[b, 1]
+        out[b, 4] = robot_goal[b, 0]
+        out[b, 5] = robot_goal[b, 1]
+        out[b, 6] = robot_radius[b]
+        out[b, 7] = v_max
+        out[b, 8] = heading[b]
 
 
 @nb.njit(cache=True, error_model="numpy")
 def agent_features(position, velocity, radius, heading, omega, out):
-    """Fill ``out`` [B, N, 7] with AGENT_FEATURES."""
+    """Fill ``out`` [B, 7N] with AGENT_FEATURES, human j at ``7j`` (a [B, N, 7] array
+    reshaped, or the humans' part of the robot's flat observation)."""
     for b in range(position.shape[0]):
         for i in range(position.shape[1]):
-            _put_agent(out[b, i], 0, b, i, position, velocity, radius, heading, omega)
+            at = AGENT_SIZE * i
+            out[b, at] = position[b, i, 0]
+            out[b, at + 1] = position[b, i, 1]
+            out[b, at + 2] = velocity[b, i, 0]
+            out[b, at + 3] = velocity[b, i, 1]
+            out[b, at + 4] = radius[b, i]
+            out[b, at + 5] = heading[b, i]
+            out[b, at + 6] = omega[b, i]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -153,51 +116,60 @@ def human_features(position, velocity, goal, radius, v_max, heading, omega, robo
                    robot_vel, robot_radius, robot_visible, own, seen_robot, others):
     """Fill every human's observation: ``own`` [B, N, 10] (HUMAN_SELF_FEATURES),
     ``seen_robot`` [B, N, 6] (HUMAN_ROBOT_FEATURES, zeros when the robot is invisible) and
-    ``others`` [B, N, N-1, 7] (AGENT_FEATURES of every other human, in index order)."""
+    ``others`` [B, N, 7(N-1)] (AGENT_FEATURES of every other human in index order, the
+    k-th at ``7k``)."""
     n = position.shape[1]
     for b in range(position.shape[0]):
+        visible = robot_visible[b]
         for i in range(n):
-            _put_self(own[b, i], 0, b, i, position, velocity, goal, radius, v_max, heading,
-                      omega)
-            _put_seen_robot(seen_robot[b, i], 0, b, robot_pos, robot_vel, robot_radius,
-                            robot_visible)
-            k = 0
+            own[b, i, 0] = position[b, i, 0]
+            own[b, i, 1] = position[b, i, 1]
+            own[b, i, 2] = velocity[b, i, 0]
+            own[b, i, 3] = velocity[b, i, 1]
+            own[b, i, 4] = goal[b, i, 0]
+            own[b, i, 5] = goal[b, i, 1]
+            own[b, i, 6] = radius[b, i]
+            own[b, i, 7] = v_max[b, i]
+            own[b, i, 8] = heading[b, i]
+            own[b, i, 9] = omega[b, i]
+            seen_robot[b, i, 0] = robot_pos[b, 0] if visible else 0.0
+            seen_robot[b, i, 1] = robot_pos[b, 1] if visible else 0.0
+            seen_robot[b, i, 2] = robot_vel[b, 0] if visible else 0.0
+            seen_robot[b, i, 3] = robot_vel[b, 1] if visible else 0.0
+            seen_robot[b, i, 4] = robot_radius[b] if visible else 0.0
+            seen_robot[b, i, 5] = 1.0 if visible else 0.0
+            at = 0
             for j in range(n):
-                if j != i:
-                    _put_agent(others[b, i, k], 0, b, j, position, velocity, radius, heading,
-                               omega)
-                    k += 1
+                if j == i:
+                    continue
+                others[b, i, at] = position[b, j, 0]
+                others[b, i, at + 1] = position[b, j, 1]
+                others[b, i, at + 2] = velocity[b, j, 0]
+                others[b, i, at + 3] = velocity[b, j, 1]
+                others[b, i, at + 4] = radius[b, j]
+                others[b, i, at + 5] = heading[b, j]
+                others[b, i, at + 6] = omega[b, j]
+                at += AGENT_SIZE
 
 
 @nb.njit(cache=True, error_model="numpy")
 def observe(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading, robot_visible,
             seen_pos, seen_vel, position, velocity, goal, radius, human_v_max, heading, omega,
             robot_out, humans_out):
-    """Every agent's flat observation in one call (the ParallelEnv's layout).
+    """Every agent's flat observation in one call (the ParallelEnv's layout), by the same
+    kernels as the structured observations, on the blocks of the flat arrays.
 
     ``robot_out`` [B, 9 + 7N]: ROBOT_FEATURES, then AGENT_FEATURES of each human as the
     robot sees them (``seen_pos``/``seen_vel``, noisy or not). ``humans_out``
     [B, N, 16 + 7(N-1)]: per human HUMAN_SELF_FEATURES, HUMAN_ROBOT_FEATURES, then
     AGENT_FEATURES of every other human in index order (true states).
     """
-    n = position.shape[1]
-    for b in range(position.shape[0]):
-        row = robot_out[b]
-        _put_robot(row, 0, b, robot_pos, robot_vel, robot_goal, robot_radius, v_max,
-                   robot_heading)
-        for j in range(n):
-            _put_agent(row, ROBOT_SIZE + AGENT_SIZE * j, b, j, seen_pos, seen_vel, radius,
-                       heading, omega)
-        for i in range(n):
-            row = humans_out[b, i]
-            _put_self(row, 0, b, i, position, velocity, goal, radius, human_v_max, heading,
-                      omega)
-            _put_seen_robot(row, SELF_SIZE, b, robot_pos, robot_vel, robot_radius, robot_visible)
-            at = OTHERS_START
-            for j in range(n):
-                if j != i:
-                    _put_agent(row, at, b, j, position, velocity, radius, heading, omega)
-                    at += AGENT_SIZE
+    robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading,
+                   robot_out[:, :ROBOT_SIZE])
+    agent_features(seen_pos, seen_vel, radius, heading, omega, robot_out[:, ROBOT_SIZE:])
+    human_features(position, velocity, goal, radius, human_v_max, heading, omega, robot_pos,
+                   robot_vel, robot_radius, robot_visible, humans_out[:, :, :SELF_SIZE],
+                   humans_out[:, :, SELF_SIZE:OTHERS_START], humans_out[:, :, OTHERS_START:])
 
 
 @nb.njit(cache=True)
