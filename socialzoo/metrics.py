@@ -2,9 +2,9 @@
 
 An :class:`EpisodeRecord` holds what an environment records for one test episode;
 :func:`episode_metrics` turns it into the study's per-episode numbers and
-:func:`aggregate` averages a list of them the way the study does (see
-``/work/shared/spec/README.md``, "Test protocol and metrics", and the paper's section
-"Evaluation metrics"). Nothing here depends on the simulator or the environment.
+:func:`aggregate` averages a list of them the way the study does (see the reference
+paper's section "Evaluation metrics", CITATION.cff). Nothing here depends on the simulator
+or the environment.
 
 Sampling convention
 -------------------
