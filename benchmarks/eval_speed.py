@@ -1,0 +1,225 @@
+"""Trained-policy evaluation against the host's compute floor (one thread).
+
+For each robot policy (SARL, CADRL, both LSTM-RL readings, and the BP / SSP / ORCA
+baselines) at 5 / 15 / 25 humans, on the study's test protocol (CC, HSFM humans, robot
+visible, substep 0.01 s, trials seeded 1000 + k), it measures:
+
+* ``gemm_gflops``: the host's single-thread float32 matrix-product rate (a 1024^3 matmul,
+  best of several), the ceiling any network forward can reach on this host;
+* ``forward_flops``: the FLOPs of one decision as actually executed (every matrix product
+  torch runs while the policy picks one action, counted by
+  :class:`torch.utils.flop_counter.FlopCounterMode`) and ``reference_flops``, the same
+  decision through the literal network (``forward_reference`` where the network has one);
+* ``forward_ms``: the wall time of the network forwards of one decision, measured inside
+  whole test episodes (the network's ``forward`` is timed in place), and
+  ``forward_gflops`` = ``forward_flops`` / that time;
+* ``episode_ms``: a whole test episode (reset to the end); ``overhead_fraction``: the
+  share of it that is not the network forward (env, look-ahead crowd prediction, Python).
+
+Hosts differ (AVX2 vs AVX-512/AMX), so the figures to compare across hosts are the ratios
+``forward_gflops / gemm_gflops`` and ``overhead_fraction``. Issue targets at 15 humans:
+SARL / LSTM-RL forward >= 70 % of the GEMM rate, overhead <= 20 % of an episode.
+
+    python benchmarks/eval_speed.py [--episodes 5] [--sizes 5 15 25]
+        [--policies sarl cadrl lstm_rl_value lstm_rl bp ssp orca] [--json PATH]
+
+Writes ``benchmarks/results/eval_speed.json`` (atomically) with the load average and the
+CPU time stolen by the hypervisor during the run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from socialzoo.envs.parallel import SocialNavParallelEnv
+from socialzoo.io import atomic_write_text
+from socialzoo.machine import StealMeter
+from socialzoo.policies import make_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECKPOINTS = {
+    "sarl": ROOT / "checkpoints/sarl_hs_hsfm_n5_s0/best.pt",
+    "lstm_rl_value": ROOT / "checkpoints/lstm_rl_value_hs_hsfm_n5_s0/best.pt",
+    "lstm_rl": ROOT / "checkpoints/lstm_rl_hs_hsfm_n5_s0/best.pt",
+    "cadrl": ROOT / "checkpoints/study_scale0.05/cadrl_hs_hsfm_n1_s0/best.pt",
+}
+POLICIES = ("sarl", "cadrl", "lstm_rl_value", "lstm_rl", "bp", "ssp", "orca")
+SIZES = (5, 15, 25)
+SEED_OFFSET = 1000
+
+
+def gemm_gflops(size: int = 1024, repeats: int = 5) -> float:
+    """The best single-thread float32 rate (GFLOP/s) of a ``size``^3 matrix product."""
+    a = torch.randn(size, size)
+    b = torch.randn(size, size)
+    out = torch.empty(size, size)
+    torch.mm(a, b, out=out)  # warm up
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        torch.mm(a, b, out=out)
+        best = min(best, time.perf_counter() - start)
+    return 2.0 * size**3 / best / 1e9
+
+
+def test_env(n_humans: int) -> SocialNavParallelEnv:
+    """The study's test setting: CC, HSFM humans, robot visible, substep 0.01 s."""
+    return SocialNavParallelEnv(scenario="cc", human_model="hsfm", n_humans=n_humans,
+                                robot_visible=True)
+
+
+def build_policy(name: str, env: SocialNavParallelEnv):
+    options = {"checkpoint": str(CHECKPOINTS[name])} if name in CHECKPOINTS else {}
+    if name in ("sarl", "cadrl", "lstm_rl_value"):
+        options["predictor"] = "model"  # the study's test runs query the crowd's model
+    policy = make_policy(name, **options)
+    if hasattr(policy, "bind"):
+        policy.bind(env.core)
+    policy.reset(env.config)
+    return policy
+
+
+class ForwardTimer:
+    """Times every call of a module's ``forward`` in place (seconds, call count)."""
+
+    def __init__(self, module: torch.nn.Module) -> None:
+        self.module = module
+        self.seconds = 0.0
+        self.calls = 0
+        self._forward = module.forward
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            out = self._forward(*args, **kwargs)
+            self.seconds += time.perf_counter() - start
+            self.calls += 1
+            return out
+
+        module.forward = timed
+
+    def restore(self) -> None:
+        self.module.forward = self._forward
+
+
+def _lstm_layer_flops(input_shape, w_ih_shape, w_hh_shape, *args, out_shape=None,
+                      **kwargs) -> int:
+    """FLOPs of one fused LSTM layer (``aten.mkldnn_rnn_layer``, which torch's counter does
+    not know): input [T, B, I] (or [B, T, I]) through 4H x I and 4H x H gate products."""
+    steps_batch = input_shape[0] * input_shape[1]
+    return 2 * steps_batch * (w_ih_shape[0] * w_ih_shape[1] + w_hh_shape[0] * w_hh_shape[1])
+
+
+EXTRA_FLOP_FORMULAS = {torch.ops.aten.mkldnn_rnn_layer: _lstm_layer_flops}
+
+
+def decision_flops(policy, observation: np.ndarray, literal: bool = False) -> int:
+    """FLOPs torch executes while ``policy`` picks one action (``literal``: with the
+    network's textbook ``forward_reference`` in place of its fast ``forward``)."""
+    network = getattr(policy, "network", None)
+    swapped = literal and network is not None and hasattr(network, "forward_reference")
+    if swapped:
+        fast = network.forward
+        network.forward = network.forward_reference
+    try:
+        counter = FlopCounterMode(display=False, custom_mapping=EXTRA_FLOP_FORMULAS)
+        with counter:
+            policy.act(observation)
+        return int(counter.get_total_flops())
+    finally:
+        if swapped:
+            network.forward = fast
+
+
+def run_episodes(env, policy, seeds: list[int]) -> tuple[int, float, list[str]]:
+    """Run one test episode per seed: (decisions, seconds, outcomes)."""
+    decisions, seconds, outcomes = 0, 0.0, []
+    for seed in seeds:
+        start = time.perf_counter()
+        obs, _ = env.reset(seed=seed)
+        policy.reset(env.config, seed=seed)
+        info = {}
+        while env.agents:
+            obs, _, _, _, infos = env.step({"robot": policy.act(obs["robot"])})
+            info = infos["robot"]
+            decisions += 1
+        seconds += time.perf_counter() - start
+        outcomes.append(info.get("outcome"))
+    return decisions, seconds, outcomes
+
+
+def measure(name: str, n_humans: int, episodes: int) -> dict:
+    env = test_env(n_humans)
+    policy = build_policy(name, env)
+    network = getattr(policy, "network", None)
+    obs, _ = env.reset(seed=SEED_OFFSET)
+    policy.reset(env.config, seed=SEED_OFFSET)
+    flops = decision_flops(policy, obs["robot"])
+    run_episodes(env, policy, [0])  # warm-up: numba compilation, caches
+    reference = decision_flops(policy, obs["robot"], literal=True)
+    timer = ForwardTimer(network) if isinstance(network, torch.nn.Module) else None
+    decisions, episode_s, outcomes = run_episodes(
+        env, policy, [SEED_OFFSET + k for k in range(episodes)])
+    forward_s = timer.seconds if timer is not None else 0.0
+    if timer is not None:
+        timer.restore()
+    forward_ms = 1e3 * forward_s / decisions if decisions else float("nan")
+    row = {"policy": name, "n_humans": n_humans, "episodes": episodes,
+           "decisions": decisions, "forward_flops": flops, "reference_flops": reference,
+           "forward_ms": forward_ms,
+           "forward_gflops": (flops / (forward_ms / 1e3) / 1e9
+                              if flops and forward_s > 0 else None),
+           "episode_ms": 1e3 * episode_s / episodes,
+           "decision_ms": 1e3 * episode_s / decisions,
+           "overhead_fraction": 1.0 - forward_s / episode_s,
+           "success": sum(o == "success" for o in outcomes) / episodes}
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=POLICIES)
+    parser.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/eval_speed.json")
+    args = parser.parse_args()
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    torch.set_num_threads(1)
+    steal = StealMeter()
+    load_before = os.getloadavg()
+    rows = []
+    print(f"{'policy':<14}{'N':>3}{'GEMM':>8}{'fwd GF/s':>10}{'ratio':>7}{'MFLOP':>8}"
+          f"{'ref MFLOP':>10}{'fwd ms':>8}{'ep ms':>9}{'overhead':>9}")
+    for n in args.sizes:
+        for name in args.policies:
+            gemm = gemm_gflops()  # beside each cell: load changes during the run
+            row = {**measure(name, n, args.episodes), "gemm_gflops": gemm}
+            rate = row["forward_gflops"]
+            row["forward_to_gemm"] = rate / gemm if rate else None
+            rows.append(row)
+            print(f"{name:<14}{n:>3}{gemm:>8.1f}"
+                  f"{(rate or 0):>10.1f}{(row['forward_to_gemm'] or 0):>7.2f}"
+                  f"{row['forward_flops'] / 1e6:>8.2f}{row['reference_flops'] / 1e6:>10.2f}"
+                  f"{row['forward_ms']:>8.3f}{row['episode_ms']:>9.1f}"
+                  f"{row['overhead_fraction']:>9.2f}", flush=True)
+    result = {"benchmark": "eval_speed", "threads": 1, "episodes": args.episodes,
+              "machine": platform.machine(), "processor": platform.processor(),
+              "cpu_count": os.cpu_count(), "torch": torch.__version__,
+              "loadavg_before": load_before, "loadavg_after": os.getloadavg(),
+              "steal_fraction": steal.fraction(), "rows": rows}
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.json, json.dumps(result, indent=2))
+    print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
