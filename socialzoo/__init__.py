@@ -16,7 +16,10 @@ import gymnasium
 
 __version__ = "0.1.0"
 
-gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv")
+#: The default config's time limit in robot steps (50 s / 0.25 s; tested against EnvConfig).
+_DEFAULT_MAX_STEPS = 200
+gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv",
+                   max_episode_steps=_DEFAULT_MAX_STEPS)
 
 from socialzoo.resolvers import register_resolvers as _register_resolvers  # noqa: E402
 

@@ -110,7 +110,8 @@ def run_episode(env, policy, seed: int,
     if weights is not None:
         attention.append(weights(obs["robot"]))
     record = env.episode_record
-    row = {"outcome": info["outcome"], "steps": steps, **info["episode"]}
+    row = {"outcome": info["outcome"], "steps": steps,  # infos hold None where the CSV has NaN
+           **{k: math.nan if v is None else v for k, v in info["socialzoo"].items()}}
     if record.human_goal is not None and record.human_position.shape[1] > 0:
         row.update(crowd_metrics(record, robot=True))
     return row, record

@@ -42,7 +42,7 @@ def test_bp_episode_is_a_straight_line():
     record = env.episode_record
     assert infos["robot"]["outcome"] == "success"
     np.testing.assert_allclose(record.robot_position[:, 0], 0.0, atol=1e-9)
-    assert infos["robot"]["episode"]["path_length"] == pytest.approx(14.0 - 0.25, abs=1e-9)
+    assert infos["robot"]["socialzoo"]["path_length"] == pytest.approx(14.0 - 0.25, abs=1e-9)
 
 
 def test_ssp_stops_next_to_a_human_and_goes_otherwise():

@@ -225,7 +225,7 @@ def test_robot_alone_reaches_its_goal():
     assert infos["robot"]["outcome"] == "success" and rewards["robot"] == 1.0
     assert terminations == {"robot": True} and truncations == {"robot": False}
     assert infos["robot"]["min_distance"] == np.inf
-    assert infos["robot"]["episode"]["success"] == 1.0
+    assert infos["robot"]["socialzoo"]["success"] == 1.0
 
 
 def test_episode_ends_for_every_agent_at_once():
@@ -274,4 +274,4 @@ def test_gym_and_parallel_infos_carry_the_same_keys():
         assert set(gym_info) == set(infos["robot"])
         if terminated or truncated:
             break
-    assert gym_info["episode"] == infos["robot"]["episode"]
+    assert gym_info["socialzoo"] == infos["robot"]["socialzoo"]

@@ -277,7 +277,7 @@ def test_discounted_return_of_a_straight_run(v_max, steps):
     assert k == steps and reward == 1.0 and terminated
     expected = 0.9 ** (0.25 * v_max * (steps - 1))
     assert info["discounted_return"] == pytest.approx(expected, rel=1e-12)
-    assert info["episode"]["discounted_return"] == pytest.approx(expected, rel=1e-12)
+    assert info["socialzoo"]["discounted_return"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_discounted_return_sums_the_step_rewards():
@@ -296,4 +296,4 @@ def test_discounted_return_sums_the_step_rewards():
     assert GAMMA_BAR == pytest.approx(math.exp(0.25 * math.log(0.9)))
     expected = sum(GAMMA_BAR ** i * r for i, r in enumerate(rewards))
     assert info["discounted_return"] == pytest.approx(expected, rel=1e-12)
-    assert info["episode"]["discounted_return"] == pytest.approx(expected, rel=1e-12)
+    assert info["socialzoo"]["discounted_return"] == pytest.approx(expected, rel=1e-12)

@@ -69,7 +69,7 @@ def test_humans_only_episode_ends_when_every_human_reached_its_first_goal():
         assert returns[h] > 5.0  # ~6 m of progress + 1 on arrival, minus small penalties
     crowd = infos["human_0"]["crowd"]
     assert crowd["human_success"] == 1.0 and crowd["human_collisions"] == 0.0
-    assert math.isnan(crowd["human_robot_min_distance"])
+    assert crowd["human_robot_min_distance"] is None  # undefined without a robot
 
 
 def test_humans_only_mode_truncates_at_the_time_limit():
@@ -80,7 +80,7 @@ def test_humans_only_mode_truncates_at_the_time_limit():
         _, _, terms, truncs, infos = env.step({h: np.zeros(2) for h in env.agents})
         steps += 1
     assert steps == 8 and all(truncs.values()) and not any(terms.values())
-    assert not infos["human_0"]["arrived"] and math.isnan(infos["human_0"]["time_to_goal"])
+    assert not infos["human_0"]["arrived"] and infos["human_0"]["time_to_goal"] is None
 
 
 def test_default_human_reward_is_unchanged_with_the_robot():

@@ -21,6 +21,7 @@ REWARD_MODES = ("substeps", "lookahead")
 KINEMATICS = ("holonomic", "unicycle")
 ACTION_TYPES = ("continuous", "discrete")
 OBS_DTYPES = ("float32", "float64")
+OBSERVATION_FRAMES = ("world", "robot", "goal")
 RENDER_MODES = (None, "rgb_array", "human")
 DEFAULT_HUMAN_MODEL = "hsfm"
 HUMAN_POLICIES = ("scripted", "learned")
@@ -35,6 +36,14 @@ HUMAN_REWARD_DEFAULTS: dict[str, float] = {
     "discomfort_dist": 0.2,   # m, personal space (surface distance)
     "effort": 0.0,            # times |v(t + robot_step) - v(t)| (m/s), the step's velocity change
 }
+
+
+class UnknownOptionError(TypeError, ValueError):
+    """An unknown keyword option: a ``TypeError`` (as Python raises for an unexpected
+    keyword, which is what wrappers such as torchrl's ``GymEnv`` probe for) and a
+    ``ValueError`` (as every other bad option)."""
+
+
 HUMAN_REWARD_LEARNED: dict[str, float] = {
     "progress": 1.0, "arrival": 1.0, "collision": -0.25, "discomfort": -0.5,
     "discomfort_dist": 0.2, "effort": -0.01,
@@ -83,6 +92,8 @@ class EnvConfig:
     Timing:
         robot_step: robot decision period (s), 0.25.  human_dt: human substep (s), 0.01.
         time_limit: episode length (s), 50.
+        max_cycles: the time limit in robot steps (PettingZoo's name): when given,
+            ``time_limit = max_cycles * robot_step``; None (default) keeps ``time_limit``.
     Robot:
         robot_radius (m), robot_v_max (m/s); robot_kinematics "holonomic" (action =
         velocity, norm clipped to v_max) or "unicycle" (action = (v, omega), |v| <= v_max,
@@ -93,10 +104,18 @@ class EnvConfig:
             "lookahead" (the reference training env's closest-approach reward before moving).
         success_reward 1, collision_penalty -0.25, discomfort_dist 0.2 m,
         discomfort_factor 0.5, gamma 0.9 (discount per second of travel at v_max).
+        progress_reward: shaping for off-the-shelf learners, added to the robot's reward
+            in the ParallelEnv and Gymnasium views: this many reward units per m of
+            progress toward the goal in the step (0, the default: the study's reward).
+            The study's metrics and ``discounted_return`` always use the study's reward.
     Observation:
         noise: Gaussian noise on the humans' positions/velocities relative to the robot, as a
             fraction of their magnitude (study: up to 0.3).
         obs_dtype: "float32" (default) or "float64".
+        observation_frame: the frame of the robot's observation: "world" (default, the
+            study's), "robot" (origin at the robot, x along its heading) or "goal" (origin
+            at the robot, x toward its goal); the same columns, rigidly transformed (see
+            :mod:`socialzoo.envs.frames`).
     """
 
     scenario: str = "cc"
@@ -115,6 +134,7 @@ class EnvConfig:
     robot_step: float = 0.25
     human_dt: float = 0.01
     time_limit: float = 50.0
+    max_cycles: int | None = None
     robot_radius: float = 0.3
     robot_v_max: float = 1.0
     robot_kinematics: str = "holonomic"
@@ -126,8 +146,10 @@ class EnvConfig:
     discomfort_dist: float = 0.2
     discomfort_factor: float = 0.5
     gamma: float = 0.9
+    progress_reward: float = 0.0
     noise: float = 0.0
     obs_dtype: str = "float32"
+    observation_frame: str = "world"
     render_mode: str | None = None
 
     def __post_init__(self) -> None:
@@ -154,6 +176,17 @@ class EnvConfig:
         object.__setattr__(self, "human_model", models)
         if isinstance(models, str):  # a uniform crowd keeps flat overrides
             object.__setattr__(self, "human_model_params", params[models])
+        if self.max_cycles is not None:
+            cycles = self.max_cycles
+            if isinstance(cycles, bool) or not isinstance(cycles, numbers.Integral) or cycles < 1:
+                raise ValueError(f"max_cycles must be an integer >= 1 (robot steps), got "
+                                 f"{cycles!r}")
+            _positive("robot_step", self.robot_step)
+            limit = int(cycles) * float(self.robot_step)
+            if self.time_limit not in (50.0, limit):
+                raise ValueError(f"max_cycles={cycles} (time_limit {limit} s) contradicts "
+                                 f"time_limit={self.time_limit!r}; give one of them")
+            object.__setattr__(self, "time_limit", limit)
         for name in ("robot_step", "human_dt", "time_limit", "robot_radius", "robot_v_max",
                      "robot_omega_max"):
             _positive(name, getattr(self, name))
@@ -161,7 +194,7 @@ class EnvConfig:
             value = getattr(self, name)
             if not _is_number(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        for name in ("success_reward", "collision_penalty"):
+        for name in ("success_reward", "collision_penalty", "progress_reward"):
             if not _is_number(getattr(self, name)):
                 raise ValueError(f"{name} must be a finite number, got {getattr(self, name)!r}")
         if not _is_number(self.gamma) or not 0.0 < self.gamma <= 1.0:
@@ -170,6 +203,7 @@ class EnvConfig:
         _choice("robot_kinematics", self.robot_kinematics, KINEMATICS)
         _choice("action_type", self.action_type, ACTION_TYPES)
         _choice("obs_dtype", self.obs_dtype, OBS_DTYPES)
+        _choice("observation_frame", self.observation_frame, OBSERVATION_FRAMES)
         _choice("render_mode", self.render_mode, RENDER_MODES)
         if self.action_type == "discrete" and self.robot_kinematics != "holonomic":
             raise ValueError("action_type='discrete' is the reference's holonomic action set; "
@@ -245,7 +279,8 @@ class EnvConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
-            raise ValueError(f"unknown env option(s) {unknown}; valid options: {sorted(known)}")
+            raise UnknownOptionError(f"unknown env option(s) {unknown}; valid options: "
+                                     f"{sorted(known)}")
         return cls(**kwargs)
 
 

@@ -23,12 +23,21 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
   or is seen, every human is rewarded, and the episode ends when every human has reached
   its first goal (terminated) or at the time limit (truncated); see ``EnvConfig.robot``.
   Every human's info then holds ``arrived``, ``collided``, ``success`` (its first goal
-  reached without a collision before) and ``time_to_goal`` (s, NaN until it arrives);
+  reached without a collision before) and ``time_to_goal`` (s, None until it arrives);
   at the end of an episode ``infos[h]["crowd"]`` holds the crowd metrics of
   :func:`socialzoo.crowd_metrics.crowd_metrics`.
 * ``infos["robot"]`` holds ``outcome``, ``time``, ``min_distance`` (closest surface distance
   over the step's substeps) and ``discounted_return``; at the end of an episode also
-  ``episode``: the study's metrics (:func:`socialzoo.metrics.episode_metrics`).
+  ``socialzoo``: the study's metrics (:func:`socialzoo.metrics.episode_metrics`; the key
+  ``episode`` is left to the ecosystem's episode-statistics wrappers). In infos a metric
+  undefined for the episode (NaN in the tables) is None, so seeded reruns give equal infos
+  (:mod:`socialzoo.envs.infos`).
+* ``state()`` (``state_space``, a Box of ``obs_dtype``): the noise-free global state for
+  centralised critics, the robot's 9 own features then 10 per human (position, velocity,
+  goal, radius, v_max, heading, angular velocity); the humans' alone when ``robot=False``.
+* ``observation_frame`` and ``progress_reward`` (:mod:`socialzoo.envs.frames`) give the
+  robot's observation in its own or its goal's frame and a shaped reward for off-the-shelf
+  learners; the defaults are the study's.
 """
 
 from __future__ import annotations
@@ -36,13 +45,21 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 from pettingzoo import ParallelEnv
 
 from socialzoo.envs import spaces as sz_spaces
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
+from socialzoo.envs.frames import goal_distance, to_frame
+from socialzoo.envs.infos import INFO_KEY, info_metrics
+from socialzoo.envs.observations import ROBOT_SIZE
 from socialzoo.envs.reward import OUTCOME_NAMES
 from socialzoo.metrics import episode_metrics
+
+#: Features of each human in :meth:`SocialNavParallelEnv.state`.
+STATE_HUMAN_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading",
+                        "omega")
 
 
 class SocialNavParallelEnv(ParallelEnv):
@@ -80,6 +97,9 @@ class SocialNavParallelEnv(ParallelEnv):
                                     for a in self.possible_agents}
         self._action_spaces = {a: robot_act if a == "robot" else human_act
                                for a in self.possible_agents}
+        state_size = len(STATE_HUMAN_FEATURES) * n + (ROBOT_SIZE if self._has_robot else 0)
+        #: The global state's space (:meth:`state`): unbounded, ``obs_dtype``.
+        self.state_space = Box(-np.inf, np.inf, shape=(state_size,), dtype=self._dtype)
 
     # -- spaces -----------------------------------------------------------------------------
 
@@ -123,12 +143,18 @@ class SocialNavParallelEnv(ParallelEnv):
         if not only_robot or self.config.external_humans:
             human_action, human_given = self._human_actions(actions)
         core = self.core
+        shaping = self.config.progress_reward
+        if shaping:
+            before = goal_distance(core.robot.position[0], core.robot_goal[0])
         result = core.step(robot_action[None], human_action, human_given)
         terminated = bool(result.terminated[0])
         truncated = bool(result.truncated[0])
         done = terminated or truncated
         rewards = self._zero_rewards.copy()
         rewards["robot"] = result.reward.item()
+        if shaping:
+            rewards["robot"] += shaping * float(
+                before - goal_distance(core.robot.position[0], core.robot_goal[0]))
         if result.human_reward is not core.no_human_reward:
             rewards.update(zip(self._human_names, result.human_reward[0].tolist(),
                                strict=True))
@@ -141,9 +167,9 @@ class SocialNavParallelEnv(ParallelEnv):
             "discounted_return": core.discounted_return.item(),
         }
         if done and core.finished_records[0] is not None:
-            robot_info["episode"] = episode_metrics(core.finished_records[0],
-                                                    gamma=self.config.gamma,
-                                                    v_max=self.config.robot_v_max)
+            robot_info[INFO_KEY] = info_metrics(episode_metrics(
+                core.finished_records[0], gamma=self.config.gamma,
+                v_max=self.config.robot_v_max))
         infos = {agent: {} for agent in self.agents}
         infos["robot"] = robot_info
         observations = self._observations()
@@ -167,7 +193,7 @@ class SocialNavParallelEnv(ParallelEnv):
         arrived, collided = core.arrived[0].tolist(), core.human_collided[0].tolist()
         times = core.arrival_time[0].tolist()
         infos = {name: {"arrived": a, "collided": c, "success": a and not c,
-                        "time_to_goal": t}
+                        "time_to_goal": None if t != t else t}  # None: not arrived (NaN)
                  for name, a, c, t in zip(self._human_names, arrived, collided, times,
                                           strict=True)}
         observations = self._observations()
@@ -175,7 +201,7 @@ class SocialNavParallelEnv(ParallelEnv):
             if core.finished_records[0] is not None:
                 from socialzoo.crowd_metrics import crowd_metrics
 
-                crowd = crowd_metrics(core.finished_records[0], robot=False)
+                crowd = info_metrics(crowd_metrics(core.finished_records[0], robot=False))
                 for info in infos.values():
                     info["crowd"] = crowd
             self.agents = []
@@ -212,25 +238,38 @@ class SocialNavParallelEnv(ParallelEnv):
         """The :class:`~socialzoo.metrics.EpisodeRecord` of the last finished episode."""
         return self.core.finished_records[0]
 
+    @property
+    def n_obstacle_rows(self) -> int:
+        """K, the static obstacle rows after the humans in the robot's observation
+        (``split_robot_observation(obs, n_obstacles=env.n_obstacle_rows)``)."""
+        return self.core.n_obstacle_rows
+
     def _observations(self) -> dict[str, np.ndarray]:
         """Every agent's flat observation (:mod:`socialzoo.envs.observations`): rows of
         this step's new arrays (the next step writes new ones, so a caller may keep or
         modify them)."""
-        robot, humans = self.core.observations(dtype=self._dtype)
-        obs: dict[str, np.ndarray] = {"robot": robot[0]} if self._has_robot else {}
+        frame = self.config.observation_frame
+        if frame == "world":
+            robot, humans = self.core.observations(dtype=self._dtype)
+            robot = robot[0]
+        else:  # the robot's vector transformed from float64, the humans' cast
+            robot, humans = self.core.observations(dtype=np.float64)
+            robot, humans = to_frame(robot[0], frame, self._dtype), humans.astype(self._dtype)
+        obs: dict[str, np.ndarray] = {"robot": robot} if self._has_robot else {}
         obs.update(zip(self._human_names, humans[0], strict=True))  # row views, made in C
         return obs
 
     def state(self) -> np.ndarray:
-        """Global state: the robot's features, then every human's (noise-free, float64)."""
+        """Global state (``state_space``, ``obs_dtype``): the robot's 9 own features (world
+        frame), then every human's :data:`STATE_HUMAN_FEATURES` (noise-free)."""
         s = self.core.state
         own = np.concatenate([s.position[0], s.velocity[0], s.goal[0], s.radius[0][:, None],
                               s.v_max[0][:, None], s.heading[0][:, None],
                               s.angular_velocity[0][:, None]], axis=1)
         if not self._has_robot:  # humans-only mode: the humans' features alone
-            return own.ravel()
+            return own.ravel().astype(self._dtype)
         robot, _ = self.core.robot_observation(noisy=False)
-        return np.concatenate([robot[0], own.ravel()])
+        return np.concatenate([robot[0], own.ravel()]).astype(self._dtype, copy=False)
 
     # -- rendering --------------------------------------------------------------------------
 
