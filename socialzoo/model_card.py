@@ -16,7 +16,7 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -134,6 +134,62 @@ def model_card(run_dir: str | os.PathLike, shipped_as: str | os.PathLike) -> str
     return "\n".join(lines) + "\n"
 
 
+SCENARIO_NAMES = {"pet": "PeT"}
+#: Markers of a card's generated test table.
+TABLE_START = "<!-- generated: test results"
+TABLE_END = "<!-- end: test results -->"
+_ORDER = {"cc": 0, "pt": 1, "pet": 2, "rc": 3, "cn": 4, "ccso": 5, "orca": 0, "sfm": 1,
+          "hsfm": 2}
+
+
+def test_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The Markdown test table of one policy from its test results ``rows`` (per-episode
+    or per-setting, :func:`socialzoo.findings.pooled`): one line per setting (scenario,
+    human model, crowd size, noise), success with its count, success-only metrics over the
+    successful episodes. ValueError without rows."""
+    from socialzoo.findings import pooled
+
+    if not rows:
+        raise ValueError("test_table needs the test results of at least one setting")
+    groups: dict[tuple, list[Mapping[str, Any]]] = {}
+    for row in rows:
+        key = (str(row["scenario"]), str(row["human_model"]), int(float(row["n_humans"])),
+               float(row["noise"]), str(row.get("robot_visible")) in ("True", "1", "1.0"))
+        groups.setdefault(key, []).append(row)
+    lines = ["  | scenario | humans | model | σ | success | collision | timeout | "
+             "time to goal (s) | path (m) | return | space compliance |",
+             "  |---|---|---|---|---|---|---|---|---|---|---|"]
+    for key in sorted(groups, key=lambda k: (not k[4], _ORDER.get(k[0], 9), k[0], k[3],
+                                             _ORDER.get(k[1], 9), k[1], k[2])):
+        scenario, model, n, noise, visible = key
+        group = groups[key]
+        success = pooled(group, "success")
+        cells = [SCENARIO_NAMES.get(scenario, scenario.upper()), str(n),
+                 MODEL_NAMES.get(model, model) + ("" if visible else " (robot unseen)"),
+                 f"{noise:g}",
+                 f"{success.mean:.2f} ({round(success.mean * success.n)}/{success.n})"]
+        for metric, digits in (("collision", 2), ("timeout", 2), ("time_to_goal", 1),
+                               ("path_length", 1), ("discounted_return", 3),
+                               ("space_compliance", 2)):
+            cells.append(_num(pooled(group, metric).mean, digits))
+        lines.append("  | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def with_test_table(card: str, table: str, source: str = "") -> str:
+    """``card`` with its generated test-results block replaced by ``table`` (appended when
+    the card has none)."""
+    head = (f"{TABLE_START}{' from ' + source if source else ''} by `python -m "
+            "socialzoo.study report ... --cards`; do not edit -->\n")
+    block = (head + "* **Tests** (the study's protocol: robot visible, substep 0.01 s, trial k "
+             "seeded 1000 + k; success-only metrics over the successful episodes):\n\n"
+             + table + TABLE_END)
+    i, j = card.find(TABLE_START), card.find(TABLE_END)
+    if i >= 0 and j > i:
+        return card[:i] + block + card[j + len(TABLE_END):]
+    return card.rstrip("\n") + "\n\n" + block + "\n"
+
+
 def ship(run_dir: str | os.PathLike, dest: str | os.PathLike) -> Path:
     """Copy ``best.pt`` and ``validation.csv`` of ``run_dir`` into ``dest`` and write its
     ``MODEL_CARD.md``; returns ``dest``. Raises FileNotFoundError for an unfinished run."""
@@ -143,5 +199,11 @@ def ship(run_dir: str | os.PathLike, dest: str | os.PathLike) -> Path:
     shutil.copyfile(run_dir / "checkpoints" / "best.pt", dest / "best.pt")
     if (run_dir / "validation.csv").is_file():
         shutil.copyfile(run_dir / "validation.csv", dest / "validation.csv")
-    atomic_write_text(dest / "MODEL_CARD.md", card)
+    previous = dest / "MODEL_CARD.md"
+    if previous.is_file():  # keep the test table a report wrote into the card
+        text = previous.read_text()
+        i, j = text.find(TABLE_START), text.find(TABLE_END)
+        if i >= 0 and j > i:
+            card = card.rstrip("\n") + "\n\n" + text[i:j + len(TABLE_END)] + "\n"
+    atomic_write_text(previous, card)
     return dest

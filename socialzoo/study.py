@@ -4,6 +4,7 @@
     python -m socialzoo.study run study_train scale=0.1         # train, completed runs skipped
     python -m socialzoo.study run study_test scale=0.1          # every test block
     python -m socialzoo.study report results/study/scale0.1 [runs/study/scale0.1/train]
+    python -m socialzoo.study report docs/reproduction/scale0.05 --out ...   # regenerate
 
 The study is defined by the experiment configs ``conf/experiment/study_*.yaml``: each is one
 Hydra multirun (``train.py -m +experiment=study_train``, ``evaluate.py -m
@@ -20,10 +21,15 @@ yet are left out, so the tests of a partly trained study run what is there.
 
 ``report`` reads every evaluate run below the given directories (``summary.json``,
 ``config.yaml`` and ``episodes.csv``) into ``study_table.csv`` (one row per setting: the
-setting, its training setting, mean / 95 % CI / count of every metric) and draws the study's
-figures into ``figures/`` from the episodes (averaged as the study averages: success-only
-metrics over the successful episodes); train runs found there go into ``training_table.csv``
-and training-curve figures. A figure without data is skipped with a logged note.
+setting, its training setting, mean / 95 % CI / count of every metric) and
+``episodes/<run>.csv.gz`` (every episode, to be committed beside the table), checks the
+paper's findings against the episodes (``findings.md``, :mod:`socialzoo.findings`) and draws
+the study's figures into ``figures/`` (averaged as the study averages: success-only metrics
+over the successful episodes); train runs found there go into ``training_table.csv`` and
+training-curve figures. A figure without data is skipped with a logged note. Given a written
+report instead of runs, it regenerates the findings, figures, model-card test tables
+(``--cards``) and documents' generated blocks (``--docs``) from the committed tables and
+episodes.
 
 The configs' ``${sz.scaled:N,${scale}}`` (the ``scale`` knob) and ``${sz.jobs:K}`` come from
 :mod:`socialzoo.resolvers`, registered on ``import socialzoo``.
@@ -391,6 +397,7 @@ class Report:
     training_table: Path | None = None
     notes: list[str] = field(default_factory=list)
     findings: Path | None = None
+    cards: list[Path] = field(default_factory=list)
 
 
 def _first_row(path: Path) -> dict[str, str]:
@@ -811,21 +818,238 @@ class _Figures:
             self.save(fig, f"training_{scen}")
 
 
-def _write_findings(out: Path, tests: Sequence[Mapping]) -> Path:
-    """``findings.md`` and ``findings.json``: the study's headline findings checked against
-    the test table (:mod:`socialzoo.findings`)."""
+#: The folder of a report holding its per-episode results, one ``<run>.csv.gz`` per trained
+#: run (or baseline policy): every test episode the report rests on, as ``episodes.csv``
+#: wrote it, with the run directory of its setting.
+EPISODE_ARCHIVE = "episodes"
+_STRING_COLUMNS = ("run_dir", "policy", "checkpoint", "train_scenario", "train_human_model",
+                   "scenario", "human_model", "outcome", "setting_hash")
+_INT_COLUMNS = ("n_humans", "trial", "seed", "steps")
+
+
+def run_name(checkpoint: str) -> str:
+    """The trained run a checkpoint belongs to: ``<run>/checkpoints/best.pt`` (a train run)
+    or ``<run>/best.pt`` (a shipped policy); ``""`` for none."""
+    if not checkpoint:
+        return ""
+    parent = Path(checkpoint).parent
+    return parent.parent.name if parent.name == "checkpoints" else parent.name
+
+
+def parse_episode(raw: Mapping[str, str]) -> dict[str, Any]:
+    """An episode row of strings (``episodes.csv``, an archive) with its numbers parsed:
+    empty cells are NaN, ``robot_visible`` a bool."""
+    row: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key in _STRING_COLUMNS:
+            row[key] = value
+        elif key == "robot_visible":
+            row[key] = value == "True"
+        elif key in _INT_COLUMNS:
+            row[key] = int(value)
+        else:
+            try:
+                row[key] = float(value) if value != "" else math.nan
+            except ValueError:
+                row[key] = value
+    return row
+
+
+def _raw_episodes(path: Path, trials: int) -> tuple[list[str], list[dict[str, str]]]:
+    """(columns, rows as strings) of an ``episodes.csv``, trials below ``trials`` only."""
+    try:
+        with path.open(newline="") as handle:
+            reader = csv.DictReader(handle)
+            rows = [r for r in reader if int(r["trial"]) < trials]
+            return list(reader.fieldnames or []), rows
+    except OSError:
+        return [], []
+
+
+def write_episode_archives(tests: Sequence[Mapping], out: Path) -> list[Path]:
+    """Write every episode of the settings ``tests`` (rows of :func:`collect`) into
+    ``out/<run>.csv.gz`` (one file per trained run or baseline policy; gzip without a
+    timestamp, so the same episodes give the same bytes). Returns the files written."""
+    import gzip
+
+    from socialzoo.io import atomic_write_bytes
+
+    groups: dict[str, tuple[list[str], list[dict[str, str]]]] = {}
+    for test in tests:
+        columns, rows = _raw_episodes(Path(test["run_dir"]) / "episodes.csv",
+                                      int(test["trials"]))
+        name = run_name(str(test["checkpoint"])) or str(test["policy"])
+        have, kept = groups.setdefault(name, (["run_dir"], []))
+        have += [c for c in columns if c not in have]
+        kept += [{"run_dir": str(test["run_dir"]), **r} for r in rows]
+    written = []
+    for name, (columns, rows) in sorted(groups.items()):
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=columns, restval="", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        packed = io.BytesIO()
+        with gzip.GzipFile(filename="", mode="wb", fileobj=packed, mtime=0) as handle:
+            handle.write(buffer.getvalue().encode())
+        path = out / f"{name}.csv.gz"
+        atomic_write_bytes(path, packed.getvalue())
+        written.append(path)
+    for stale in sorted(out.glob("*.csv.gz")) if out.is_dir() else []:
+        if stale not in written:
+            stale.unlink()
+    return written
+
+
+def read_episode_archives(folder: str | os.PathLike) -> list[dict[str, Any]]:
+    """Every episode of the ``*.csv.gz`` archives in ``folder``, numbers parsed."""
+    import gzip
+
+    rows = []
+    for path in sorted(Path(folder).glob("*.csv.gz")):
+        with gzip.open(path, "rt", newline="") as handle:
+            rows += [parse_episode(r) for r in csv.DictReader(handle)]
+    return rows
+
+
+def is_committed_report(folder: str | os.PathLike) -> bool:
+    """Whether ``folder`` is a written report (``study_table.csv``, optionally
+    ``episodes/``) rather than a tree of run directories."""
+    folder = Path(folder)
+    return (folder / "study_table.csv").is_file() and \
+        next(folder.rglob("summary.json"), None) is None
+
+
+def _parse_table_row(row: Mapping[str, str]) -> dict[str, Any]:
+    """A ``study_table.csv`` row with the fields the figures and findings compare typed."""
+    out: dict[str, Any] = dict(row)
+    out["n_humans"] = int(row["n_humans"])
+    out["noise"] = float(row["noise"])
+    out["robot_visible"] = row["robot_visible"] == "True"
+    out["trials"] = int(row["trials"])
+    return out
+
+
+def _findings_source(episodes: Sequence[Mapping], tests: Sequence[Mapping]) -> str:
+    if episodes:
+        return (f"{len(episodes):,} test episodes (the per-episode results in "
+                f"`{EPISODE_ARCHIVE}/`) of {len(tests):,} test settings")
+    return (f"the {len(tests):,} test settings of `study_table.csv` (each setting's mean, "
+            "count and t half-width: the pooling over episodes is exact); the per-episode "
+            "results are not committed")
+
+
+def _write_findings(out: Path, rows: Sequence[Mapping], source: str) -> Path:
+    """``findings.md`` and ``findings.json``: the study's findings checked against ``rows``
+    (per-episode or per-setting; :mod:`socialzoo.findings`)."""
     import dataclasses
 
     from socialzoo.findings import check_findings, findings_markdown
     from socialzoo.io import atomic_write_text
 
-    findings = check_findings(tests)
+    findings = check_findings(rows)
     path = out / "findings.md"
-    atomic_write_text(path, "# The study's headline findings against this table\n\n"
-                      + findings_markdown(findings))
+    atomic_write_text(path, "# The paper's findings against these results\n\n"
+                      f"Generated by `python -m socialzoo.study report` from {source}. How each "
+                      "finding is read (the paper's sentences, the settings, the metrics, the "
+                      "decision rules and their tolerances) is documented in "
+                      "`socialzoo/findings.py`.\n\n" + findings_markdown(findings))
     payload = [dataclasses.asdict(f) for f in findings]
     atomic_write_text(out / "findings.json", json.dumps(payload, indent=2, allow_nan=True))
     return path
+
+
+def run_summary(tests: Sequence[Mapping], trains: Sequence[Mapping],
+                episodes: Sequence[Mapping]) -> str:
+    """What a report rests on, in one paragraph: settings, trials, episodes, training runs
+    and their summed wall time (from the tables)."""
+    trained = {str(r["checkpoint"]) for r in tests if r["checkpoint"]}
+    baselines = sorted({str(r["policy"]) for r in tests if not r["checkpoint"]})
+    trials = sorted({int(r["trials"]) for r in tests})
+    complete = sum(str(r["complete"]) == "True" for r in tests)
+    count = len(episodes) if episodes else sum(int(float(r["episodes"] or 0)) for r in tests)
+    lines = [f"- Tests: {len(tests):,} settings ({complete:,} complete) of {len(trained)} "
+             f"trained policies and {len(baselines)} baselines "
+             f"({', '.join(_label(b) for b in baselines) or 'none'}), "
+             f"{'/'.join(map(str, trials)) or '0'} trials per setting, {count:,} episodes"
+             + (" (per-episode results committed)." if episodes else
+                " (per-episode results not committed).")]
+    if trains:
+        walls = [float(r["wall_s"]) for r in trains if str(r.get("wall_s", "")) != ""]
+        rl = sorted({str(r["episodes"]) for r in trains})
+        il = sorted({str(r["il_episodes"]) for r in trains})
+        lines.append(f"- Training: {len(trains)} runs, {'/'.join(il)} imitation and "
+                     f"{'/'.join(rl)} RL episodes each; the runs' own timings add up to "
+                     f"{sum(walls) / 60:.1f} min ({min(walls) / 60:.1f}–"
+                     f"{max(walls) / 60:.1f} min per run).")
+    return "\n".join(lines) + "\n"
+
+
+def generated_blocks(tests: Sequence[Mapping], trains: Sequence[Mapping],
+                     episodes: Sequence[Mapping]) -> dict[str, str]:
+    """The report's generated Markdown blocks, by name: ``findings`` (one line per
+    finding) and ``run`` (:func:`run_summary`)."""
+    from socialzoo.findings import check_findings, findings_markdown
+
+    findings = check_findings(episodes or tests)
+    table = findings_markdown(findings).split("\n\n", 1)[0] + "\n"
+    return {"findings": table, "run": run_summary(tests, trains, episodes)}
+
+
+def replace_block(text: str, name: str, body: str, source: str = "") -> str:
+    """``text`` with the block ``<!-- generated: NAME ... -->`` .. ``<!-- end: NAME -->``
+    replaced by ``body``; ValueError if ``text`` has no such block."""
+    start = f"<!-- generated: {name}"
+    end = f"<!-- end: {name} -->"
+    i = text.find(start)
+    j = text.find(end, i)
+    if i < 0 or j < 0:
+        raise ValueError(f"no generated block {name!r} ({start} ... {end})")
+    head = text[:i] + f"{start}{' ' + source if source else ''} -->\n"
+    return head + body + text[j:]
+
+
+def update_documents(paths: Sequence[str | os.PathLike], blocks: Mapping[str, str],
+                     source: str = "") -> list[Path]:
+    """Rewrite the generated blocks (:func:`generated_blocks`) that each Markdown file in
+    ``paths`` holds; a file must hold at least one."""
+    from socialzoo.io import atomic_write_text
+
+    done = []
+    for path in map(Path, paths):
+        text = original = path.read_text()
+        found = [n for n in blocks if f"<!-- generated: {n}" in text]
+        if not found:
+            raise ValueError(f"{path} has no generated block ({', '.join(blocks)})")
+        for name in found:
+            text = replace_block(text, name, blocks[name], source)
+        if text != original:
+            atomic_write_text(path, text)
+        done.append(path)
+    return done
+
+
+def update_cards(folder: str | os.PathLike, rows: Sequence[Mapping],
+                 source: str = "") -> list[Path]:
+    """Write the test table of every model card ``folder/<run>/MODEL_CARD.md`` whose run
+    has test results in ``rows`` (per-episode or per-setting;
+    :func:`socialzoo.model_card.test_table`). Returns the cards written."""
+    from socialzoo.io import atomic_write_text
+    from socialzoo.model_card import test_table, with_test_table
+
+    by_run: dict[str, list[Mapping]] = defaultdict(list)
+    for row in rows:
+        name = run_name(str(row.get("checkpoint") or ""))
+        if name:
+            by_run[name].append(row)
+    written = []
+    for card in sorted(Path(folder).glob("*/MODEL_CARD.md")):
+        if card.parent.name not in by_run:
+            continue
+        text = with_test_table(card.read_text(), test_table(by_run[card.parent.name]),
+                               source)
+        atomic_write_text(card, text)
+        written.append(card)
+    return written
 
 
 def _column(path: Path, name: str):
@@ -844,53 +1068,95 @@ def _column(path: Path, name: str):
     return np.asarray(values, dtype=float)
 
 
+def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict], list[dict],
+                                                            bool]:
+    """(tests, trains, episodes, from_runs) of the directories: run trees are collected
+    (:func:`collect`), written reports read back (their tables and ``episodes/``)."""
+    committed = [Path(d) for d in runs_dirs if Path(d).is_dir() and is_committed_report(d)]
+    trees = [d for d in runs_dirs if Path(d) not in committed]
+    tests, trains = collect(trees) if trees else ([], [])
+    episodes = []
+    for row in tests:
+        for raw in _raw_episodes(Path(row["run_dir"]) / "episodes.csv", row["trials"])[1]:
+            episodes.append(parse_episode({"run_dir": row["run_dir"], **raw}))
+    for folder in committed:
+        tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
+        if (folder / "training_table.csv").is_file():
+            trains += read_table(folder / "training_table.csv")
+        episodes += read_episode_archives(folder / EPISODE_ARCHIVE)
+    return tests, trains, episodes, bool(trees)
+
+
 def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
-           out_dir: str | os.PathLike | None = None, pdf: bool = False) -> Report:
-    """Collect every run below ``runs_dirs`` into ``study_table.csv``, check the study's
-    headline findings against it (``findings.md`` / ``findings.json``) and draw the figures.
+           out_dir: str | os.PathLike | None = None, pdf: bool = False,
+           figures: bool = True, cards: Sequence[str | os.PathLike] = (),
+           documents: Sequence[str | os.PathLike] = ()) -> Report:
+    """Collect every run below ``runs_dirs`` into ``study_table.csv`` and the per-episode
+    archives (``episodes/<run>.csv.gz``), check the study's findings against the episodes
+    (``findings.md`` / ``findings.json``) and draw the figures.
+
+    A directory that is itself a written report (``study_table.csv`` and no runs below it,
+    e.g. a committed ``docs/reproduction/<scale>/``) is read back instead: its tables and
+    episode archives regenerate the findings, the figures (when the episodes are there), the
+    cards and the documents.
 
     Args:
-        runs_dirs: one or more directories searched recursively (evaluate and train runs).
+        runs_dirs: one or more directories searched recursively (evaluate and train runs),
+            or written reports.
         out_dir: where the tables and ``figures/`` go (default ``<first dir>/report``).
         pdf: also write each figure as PDF.
+        figures: draw the figures (off: tables, findings, cards and documents only).
+        cards: folders of shipped policies (``<run>/MODEL_CARD.md``) whose cards get the
+            test table of their run (:func:`update_cards`).
+        documents: Markdown files whose generated blocks are rewritten
+            (:func:`update_documents`).
     """
-    from socialzoo.evaluation import read_episodes
     from socialzoo.metrics import METRIC_NAMES
 
     if isinstance(runs_dirs, str | os.PathLike):
         runs_dirs = [runs_dirs]
     if not runs_dirs:
         raise ValueError("report needs at least one runs directory")
-    tests, trains = collect(runs_dirs)
+    tests, trains, episodes, from_runs = _load(runs_dirs)
     if not tests and not trains:
         raise ValueError(f"no evaluate or train runs (summary.json) below "
                          f"{[str(d) for d in runs_dirs]}")
     out = Path(out_dir) if out_dir is not None else Path(runs_dirs[0]) / "report"
     columns = [*TABLE_COLUMNS] + [f"{m}{s}" for m in METRIC_NAMES
                                   for s in ("", "_ci95", "_count")]
+    if not from_runs:  # a written report keeps its table's columns
+        columns = list(tests[0]) if tests else columns
     table = out / "study_table.csv"
     _write_table(table, columns, tests)
     result = Report(table=table, rows=tests)
+    if from_runs:
+        write_episode_archives([t for t in tests if Path(t["run_dir"]).is_dir()],
+                               out / EPISODE_ARCHIVE)
     if tests:
-        result.findings = _write_findings(out, tests)
+        result.findings = _write_findings(out, episodes or tests,
+                                          _findings_source(episodes, tests))
     if trains:
         result.training_table = out / "training_table.csv"
         _write_table(result.training_table, TRAINING_COLUMNS, trains)
-    episodes = []
-    for row in tests:
-        for episode in read_episodes(Path(row["run_dir"]) / "episodes.csv"):
-            if episode["trial"] < row["trials"]:
-                episodes.append(episode)
-    figures = _Figures(episodes, out / "figures", pdf)
-    if episodes:
-        figures.draw_all()
+    source = ", ".join(Path(d).as_posix() for d in runs_dirs)
+    for folder in cards:
+        result.cards += update_cards(folder, episodes or tests, source)
+    if documents:
+        update_documents(documents, generated_blocks(tests, trains, episodes),
+                         f"from {source} by `python -m socialzoo.study report`; do not edit")
+    drawn = _Figures(episodes, out / "figures", pdf)
+    if not figures:
+        drawn.note("all figures", "not asked for")
+    elif episodes:
+        drawn.draw_all()
     else:
-        figures.note("all test figures", "no evaluate episodes")
-    if trains:
-        figures.training_curves(trains)
-    result.figures, result.notes = figures.paths, figures.notes
-    log.info("%d test settings, %d train runs -> %s (%d figure files, %d skipped)",
-             len(tests), len(trains), out, len(figures.paths), len(figures.notes))
+        drawn.note("all test figures", "no per-episode results")
+    if figures and trains and from_runs:
+        drawn.training_curves(trains)
+    result.figures, result.notes = drawn.paths, drawn.notes
+    log.info("%d test settings, %d episodes, %d train runs -> %s (%d figure files, %d "
+             "skipped)", len(tests), len(episodes), len(trains), out, len(drawn.paths),
+             len(drawn.notes))
     return result
 
 
@@ -933,6 +1199,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_report.add_argument("runs_dirs", nargs="+", help="directories with evaluate/train runs")
     p_report.add_argument("--out", default=None, help="output dir (default FIRST_DIR/report)")
     p_report.add_argument("--pdf", action="store_true", help="also write PDF figures")
+    p_report.add_argument("--no-figures", action="store_true",
+                          help="tables, findings, cards and documents only")
+    p_report.add_argument("--cards", nargs="+", default=[], metavar="FOLDER",
+                          help="folders of shipped policies whose MODEL_CARD.md get the "
+                               "test table of their run")
+    p_report.add_argument("--docs", nargs="+", default=[], metavar="FILE",
+                          help="Markdown files whose generated blocks are rewritten")
     p_ship = sub.add_parser("ship", help="copy finished runs' best.pt with a model card each")
     p_ship.add_argument("runs", nargs="+", help="train run directories (or folders of them)")
     p_ship.add_argument("--out", required=True, help="destination, one sub-folder per run")
@@ -964,13 +1237,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             for path in ship_runs(args.runs, args.out):
                 print(path)
         else:
-            result = report(args.runs_dirs, args.out, pdf=args.pdf)
+            result = report(args.runs_dirs, args.out, pdf=args.pdf,
+                            figures=not args.no_figures, cards=args.cards,
+                            documents=args.docs)
             print(result.table)
             if result.training_table is not None:
                 print(result.training_table)
             if result.findings is not None:
                 print(result.findings)
-            for path in result.figures:
+            for path in [*result.cards, *result.figures]:
                 print(path)
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"error: {error}", file=sys.stderr)
