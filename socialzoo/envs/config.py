@@ -279,8 +279,11 @@ class EnvConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
+            # the suffix is Python's own wording, which wrappers match (torchrl's GymEnv
+            # drops a probed ``frameskip`` on "unexpected keyword argument 'frameskip'")
+            python = ", ".join(f"unexpected keyword argument {k!r}" for k in unknown)
             raise UnknownOptionError(f"unknown env option(s) {unknown}; valid options: "
-                                     f"{sorted(known)}")
+                                     f"{sorted(known)} ({python})")
         return cls(**kwargs)
 
 
