@@ -1,5 +1,6 @@
-"""Every run behind docs/realism.md: default evaluations, leave-one-scene-out calibrations
-and the all-scene fits shipped as conf/human_model/<model>_ethucy.yaml.
+"""Every run behind docs/realism.md: leave-one-scene-out calibrations, the all-scene fits
+shipped as conf/human_model/<model>_ethucy.yaml, and the evaluations (defaults, baselines,
+everyone simulated, the all-scene fits).
 
     python benchmarks/realism_runs.py --data ../shared/data/ethucy --out /tmp/realism
     python -m socialzoo.realism report --results /tmp/realism --out docs/realism.md
@@ -45,6 +46,10 @@ def commands(data: str, out: Path, windows_per_scene: int, seed: int
         target = out / f"eval_{model}.json"
         runs.append((target, cli + ["evaluate", "--data", data, "--model", model,
                                     "--out", str(target)]))
+    for model in MODELS:
+        target = out / f"scene_{model}.json"
+        runs.append((target, cli + ["evaluate", "--data", data, "--model", model, "--mode",
+                                    "scene", "--out", str(target)]))
     for model in MODELS:
         target = out / f"eval_{model}_ethucy.json"
         runs.append((target, cli + ["evaluate", "--data", data, "--model", model, "--params",

@@ -56,10 +56,10 @@ class Bound:
 
 #: The parameters fitted per model and their ranges (SI units; see docs/realism.md).
 SEARCH_SPACES: dict[str, dict[str, Bound]] = {
-    "sfm": {"tau": Bound(0.1, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0)},
-    "hsfm": {"tau": Bound(0.1, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0),
+    "sfm": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0)},
+    "hsfm": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0),
              "k_lambda": Bound(0.01, 1.0)},
-    "hsfm_original": {"tau": Bound(0.1, 3.0), "A": Bound(50.0, 5000.0),
+    "hsfm_original": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0),
                       "B": Bound(0.02, 1.0), "k_lambda": Bound(0.01, 1.0)},
     "orca": {"time_horizon": Bound(0.2, 10.0), "neighbor_dist": Bound(0.5, 12.0),
              "radius_inflation": Bound(0.0, 0.3, log=False)},
@@ -147,7 +147,8 @@ def calibrate(model: str, scenes: Mapping[str, list[Recording | Windows]], budge
         JSON-ready dict: "model", "params" (the fitted values), "start", "fixed",
         "bounds", "objective_start" and "objective" (m), "evaluations", "budget",
         "windows_per_scene", "seed", "train_scenes", "windows" (per scene), "history"
-        (evaluated params and objective, in order), "seconds".
+        (evaluated params and objective, in order), "seconds" and "cpu_seconds" (wall and
+        process CPU time).
     """
     from scipy.optimize import minimize  # optional dependency: socialzoo[realism]
 
@@ -167,6 +168,7 @@ def calibrate(model: str, scenes: Mapping[str, list[Recording | Windows]], budge
     windows = training_windows(scenes, windows_per_scene, seed)
     history: list[dict[str, float]] = []
     began = time.perf_counter()
+    cpu_began = time.process_time()
 
     def decode(u: np.ndarray) -> dict[str, float]:
         return {n: b.from_unit(x) for (n, b), x in zip(space.items(), u, strict=True)}
@@ -204,4 +206,5 @@ def calibrate(model: str, scenes: Mapping[str, list[Recording | Windows]], budge
         "windows": {s: int(sum(len(w) for w in ws)) for s, ws in windows.items()},
         "history": history,
         "seconds": time.perf_counter() - began,
+        "cpu_seconds": time.process_time() - cpu_began,
     }

@@ -111,6 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ca.add_argument("--model", required=True)
     ca.add_argument("--test-scene", required=True, choices=TEST_SCENES + ("none",),
                     help="held-out scene, scored after the fit; none: fit on every scene")
+    ca.add_argument("--scenes", help="comma-separated subset of the scenes (default: all)")
     ca.add_argument("--budget", type=int, default=60, help="objective evaluations")
     ca.add_argument("--windows-per-scene", type=int, default=150)
     ca.add_argument("--seed", type=int, default=0)
@@ -134,8 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "calibrate":
         from socialzoo.realism.calibration import calibrate
 
-        scenes = load_scenes(args.data)
+        scenes = load_scenes(args.data, _scene_list(args.scenes))
         test = None if args.test_scene == "none" else args.test_scene
+        if test is not None and test not in scenes:
+            parser.error(f"--test-scene {test} is not among --scenes {args.scenes}")
         train = {s: r for s, r in scenes.items() if s != test}
         fit = calibrate(args.model, train, args.budget, args.windows_per_scene, args.seed,
                         _scene_list(args.fit))

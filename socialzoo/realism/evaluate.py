@@ -34,10 +34,11 @@ def evaluate(name: str, scenes: Mapping[str, list[Recording]],
 
     Returns a JSON-ready dict: "model", "params" (all of them), "mode", "protocol",
     "scenes" (scene -> :func:`~socialzoo.realism.scores.summarize` figures), "overall"
-    (the mean over the test scenes present, absent without one) and "seconds" (wall time
-    of the predictions and scores).
+    (the mean over the test scenes present, absent without one), "seconds" and
+    "cpu_seconds" (wall and process CPU time of the predictions and scores).
     """
     began = time.perf_counter()
+    cpu_began = time.process_time()
     figures: dict[str, dict] = {}
     for scene, recordings in scenes.items():
         samples = []
@@ -62,4 +63,5 @@ def evaluate(name: str, scenes: Mapping[str, list[Recording]],
     except ValueError:
         pass  # no test scene among them
     result["seconds"] = time.perf_counter() - began
+    result["cpu_seconds"] = time.process_time() - cpu_began
     return result
