@@ -22,8 +22,8 @@ from socialzoo.realism.data import TEST_SCENES
 
 MODELS = ("sfm", "hsfm", "orca")
 BASELINES = ("constant_velocity", "straight_line", "replay")
-#: Objective evaluations per fit (12 to 15 per fitted parameter).
-BUDGETS = {"sfm": 45, "hsfm": 50, "orca": 45}
+#: Objective evaluations per fit (13 to 15 per fitted parameter).
+BUDGETS = {"sfm": 55, "hsfm": 65, "orca": 45}
 
 
 def commands(data: str, out: Path, windows_per_scene: int, seed: int

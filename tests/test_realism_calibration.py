@@ -62,7 +62,7 @@ def ade(model, windows, params):
 def test_calibration_recovers_the_generating_parameters(model, truth, fixed):
     windows = synthetic_windows(model, {**truth, **fixed})
     assert ade(model, windows, {**truth, **fixed}) == 0.0
-    fit = calibrate(model, {"synthetic": [windows]}, budget=100, windows_per_scene=None,
+    fit = calibrate(model, {"synthetic": [windows]}, budget=150, windows_per_scene=None,
                     names=tuple(truth), fixed=fixed)
     assert fit["objective_start"] > 0.02  # the defaults are visibly off
     assert fit["objective"] < 1e-3

@@ -56,11 +56,13 @@ class Bound:
 
 #: The parameters fitted per model and their ranges (SI units; see docs/realism.md).
 SEARCH_SPACES: dict[str, dict[str, Bound]] = {
-    "sfm": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0)},
-    "hsfm": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0), "B": Bound(0.02, 1.0),
-             "k_lambda": Bound(0.01, 1.0)},
-    "hsfm_original": {"tau": Bound(0.05, 3.0), "A": Bound(50.0, 5000.0),
-                      "B": Bound(0.02, 1.0), "k_lambda": Bound(0.01, 1.0)},
+    "sfm": {"tau": Bound(0.05, 3.0), "A": Bound(10.0, 5000.0), "B": Bound(0.02, 1.0),
+            "C": Bound(1.0, 1000.0)},
+    "hsfm": {"tau": Bound(0.05, 3.0), "A": Bound(10.0, 5000.0), "B": Bound(0.02, 1.0),
+             "C": Bound(1.0, 1000.0), "k_lambda": Bound(0.01, 1.0)},
+    "hsfm_original": {"tau": Bound(0.05, 3.0), "A": Bound(10.0, 5000.0),
+                      "B": Bound(0.02, 1.0), "C": Bound(1.0, 1000.0),
+                      "k_lambda": Bound(0.01, 1.0)},
     "orca": {"time_horizon": Bound(0.2, 10.0), "neighbor_dist": Bound(0.5, 12.0),
              "radius_inflation": Bound(0.0, 0.3, log=False)},
 }
