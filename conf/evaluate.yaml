@@ -20,11 +20,13 @@ workers: 2             # worker processes
 save_episodes: 0       # save the first N trials as GIF + trajectory figure
 progress: true
 
+# Default run directories end with a short hash of every option that changes results and
+# that the name does not spell (checkpoint content, env.*, robot_visible, seed_offset, ...).
 hydra:
   run:
-    dir: results/evaluate/${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}
+    dir: results/evaluate/${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}_${sz.run_hash:evaluate}
   sweep:
     dir: results/evaluate
-    subdir: ${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}
+    subdir: ${policy.name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}_${sz.run_hash:evaluate}
   job:
     chdir: false

@@ -64,11 +64,14 @@ final_eval_episodes: 100   # greedy episodes of best.pt in the training env -> s
 progress: true
 tensorboard: true
 
+# Default run directories end with a short hash of every option that changes results and
+# that the name does not spell (schedule, env.*, network, il.checkpoint content, ...; not
+# train.episodes, so a longer schedule with resume=true finds its run).
 hydra:
   run:
-    dir: runs/train/${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}
+    dir: runs/train/${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}_${sz.run_hash:train}
   sweep:
     dir: runs/train
-    subdir: ${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}
+    subdir: ${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}_${sz.run_hash:train}
   job:
     chdir: false

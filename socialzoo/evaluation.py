@@ -10,6 +10,12 @@ CI per metric, :func:`socialzoo.metrics.aggregate`; under ``crowd`` the crowd's 
 collisions, distances, path irregularity, with the robot present). Both are written atomically;
 ``episodes.csv`` is rewritten as episodes finish, so a killed run keeps what it finished
 and the same call later runs only the missing trials.
+
+A run directory holds one setting: :func:`evaluate` takes its lock, and resumes only when
+the directory's identity record (:mod:`socialzoo.run_identity`: every env field, the
+policy and its parameters, the checkpoint's content hash, the seed offset) matches the
+requested setting; otherwise it refuses, naming each differing field. ``summary.json``
+is written after the rows it summarises and states their count and the setting's hash.
 """
 
 from __future__ import annotations
@@ -21,7 +27,9 @@ import io
 import json
 import math
 import multiprocessing
+import multiprocessing.connection
 import os
+import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +40,18 @@ import numpy as np
 from socialzoo.crowd_metrics import CROWD_METRICS, aggregate_crowd, crowd_metrics
 from socialzoo.io import atomic_write_text
 from socialzoo.metrics import METRIC_NAMES, aggregate
+from socialzoo.run_identity import (
+    CONFIG_SECTIONS,
+    RunIdentity,
+    config_diff,
+    env_defaults,
+    env_fields,
+    file_sha256,
+    load_config,
+    open_run,
+    run_lock,
+    summary_stamp,
+)
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
                    "human_model", "n_humans", "noise", "robot_visible")
@@ -61,6 +81,26 @@ class EvalSetting:
     def __post_init__(self) -> None:
         if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 0:
             raise ValueError(f"trials must be an integer >= 0, got {self.trials!r}")
+        if isinstance(self.seed_offset, bool) or not isinstance(self.seed_offset, int) \
+                or self.seed_offset < 0:
+            raise ValueError(f"seed_offset must be an integer >= 0, got {self.seed_offset!r}")
+        if self.checkpoint is not None and not isinstance(self.checkpoint, str | os.PathLike):
+            raise ValueError(f"checkpoint must be a path or None, got {self.checkpoint!r}")
+        if self.checkpoint is not None:
+            object.__setattr__(self, "checkpoint", os.fspath(self.checkpoint))
+
+    def identity(self) -> RunIdentity:
+        """What a run directory of this setting holds (:mod:`socialzoo.run_identity`):
+        every env field, the policy and its parameters, the checkpoint's content hash and
+        the seed offset; the trials are its extent."""
+        from socialzoo.envs.config import EnvConfig
+
+        fields = {"policy": self.policy, "policy_params": dict(self.policy_params),
+                  "checkpoint_sha256": None if self.checkpoint is None
+                  else file_sha256(self.checkpoint),
+                  "seed_offset": self.seed_offset,
+                  **env_fields(EnvConfig.from_kwargs(**self.env))}
+        return RunIdentity("evaluate", fields, {"trials": self.trials}, env_defaults())
 
     def row_prefix(self) -> dict[str, Any]:
         from socialzoo.envs.config import EnvConfig
@@ -70,6 +110,38 @@ class EvalSetting:
                 "scenario": cfg.scenario, "human_model": cfg.human_model_name,
                 "n_humans": cfg.n_humans, "noise": cfg.noise,
                 "robot_visible": cfg.robot_visible}
+
+
+def setting_from_config(cfg: Any) -> EvalSetting:
+    """The EvalSetting of a resolved ``evaluate.py`` config; ValueError naming a bad option
+    (booleans must be true or false, counts integers)."""
+    from omegaconf import OmegaConf
+
+    from socialzoo.envs.config import strict_bool
+
+    env = {
+        "scenario": cfg.scenario.name,
+        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
+        "human_model": cfg.human_model.name,
+        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
+        "n_humans": cfg.n_humans,
+        "noise": cfg.noise,
+        "robot_visible": strict_bool("robot_visible", cfg.robot_visible),
+        **(OmegaConf.to_container(cfg.env, resolve=True) or {}),
+    }
+    return EvalSetting(policy=cfg.policy.name, env=env, trials=cfg.trials,
+                       seed_offset=cfg.seed_offset, checkpoint=cfg.checkpoint,
+                       policy_params=OmegaConf.to_container(cfg.policy.params, resolve=True))
+
+
+def check_run_options(workers: Any, save_episodes: Any, progress: Any) -> None:
+    """ValueError naming a bad ``workers`` / ``save_episodes`` / ``progress``."""
+    from socialzoo.envs.config import strict_bool
+
+    for name, value, low in (("workers", workers, 1), ("save_episodes", save_episodes, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    strict_bool("progress", progress)
 
 
 def build(setting: EvalSetting):
@@ -156,8 +228,22 @@ def read_episodes(path: str | os.PathLike) -> list[dict[str, Any]]:
         return []
     rows = []
     with path.open(newline="") as handle:
-        for raw in csv.DictReader(handle):
-            rows.append({k: _parse(k, v) for k, v in raw.items()})
+        reader = csv.DictReader(handle)
+        missing = [c for c in ("trial", "seed", "outcome") if c not in (reader.fieldnames or ())]
+        if missing:
+            raise ValueError(f"{path} is not an episodes table: its header lacks {missing}")
+        for raw in reader:
+            line = reader.line_num
+            if None in raw or any(v is None for v in raw.values()):
+                raise ValueError(f"{path}, line {line}: the row has "
+                                 f"{len([v for v in raw.values() if v is not None])} fields, "
+                                 f"the header {len(reader.fieldnames)} (truncated or damaged "
+                                 f"file: delete that row and rerun to redo it)")
+            try:
+                rows.append({k: _parse(k, v) for k, v in raw.items()})
+            except ValueError as exc:
+                raise ValueError(f"{path}, line {line}: {exc} (damaged file: delete that row "
+                                 f"and rerun to redo it)") from None
     return rows
 
 
@@ -204,10 +290,25 @@ def _pool(workers: int) -> futures.ProcessPoolExecutor:
         if _POOL is not None:
             _POOL.shutdown()
         _POOL = futures.ProcessPoolExecutor(workers,
-                                            mp_context=multiprocessing.get_context("spawn"))
+                                            mp_context=multiprocessing.get_context("spawn"),
+                                            initializer=_exit_with_parent)
         _POOL_WORKERS = workers
         atexit.register(_shutdown_pool)
     return _POOL
+
+
+def _exit_with_parent() -> None:
+    """Worker initializer: end this worker as soon as its parent process is gone (killed
+    parents would otherwise leave their workers running as orphans)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _shutdown_pool() -> None:
@@ -220,23 +321,92 @@ def _shutdown_pool() -> None:
 
 
 def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
-             save_episodes: int = 0, progress: bool = True, chunk: int = 5) -> dict[str, Any]:
+             save_episodes: int = 0, progress: bool = True, chunk: int = 5,
+             config: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run (or finish) the trials of ``setting``; write and return the summary.
 
     Args:
-        run_dir: where ``episodes.csv``, ``summary.json`` and ``episodes/`` go.
+        run_dir: where ``episodes.csv``, ``summary.json``, ``identity.json`` and
+            ``episodes/`` go; it must hold no other setting (:class:`~socialzoo.run_identity.
+            RunMismatch` names the differing fields) and no other writer
+            (:class:`~socialzoo.run_identity.RunLocked` names its PID).
         workers: worker processes (1: in this process).
         save_episodes: save the first N trials as GIF + trajectory figure.
         progress: show a progress bar (tqdm) with ETA.
         chunk: trials per worker task.
+        config: the resolved ``evaluate.py`` config: written to ``config.yaml`` once the
+            directory checks out, and what a directory written before identity records
+            is checked against.
     """
+    check_run_options(workers, save_episodes, progress)
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    build(setting)  # fail fast, before any episode runs
+    with run_lock(run_dir):
+        return _evaluate_locked(setting, run_dir, workers, save_episodes, progress, chunk,
+                                config)
+
+
+def _legacy_problems(setting: EvalSetting, run_dir: Path,
+                     config: Mapping[str, Any] | None) -> list[str]:
+    """Why the results of a directory without identity record are not this setting's."""
+    problems = []
+    path = run_dir / "episodes.csv"
+    prefix = setting.row_prefix()
+    for row in read_episodes(path):
+        wrong = [f"{k}: stored {row.get(k)!r}, requested {v!r}" for k, v in prefix.items()
+                 if row.get(k) != v]
+        if row["seed"] != setting.seed_offset + row["trial"]:
+            wrong.append(f"seed_offset: stored {row['seed'] - row['trial']}, requested "
+                         f"{setting.seed_offset}")
+        if wrong:
+            problems.append(f"episodes.csv trial {row['trial']}: " + ", ".join(wrong))
+            break
+    if setting.checkpoint is not None and path.exists() and Path(setting.checkpoint).exists() \
+            and Path(setting.checkpoint).stat().st_mtime > path.stat().st_mtime:
+        problems.append(f"checkpoint {setting.checkpoint} is newer than episodes.csv (retrained "
+                        f"since)")
+    if config is not None:
+        stored = load_config(run_dir)
+        if stored is None:
+            problems.append("config.yaml is missing")
+        else:
+            sections, ignore, _ = CONFIG_SECTIONS["evaluate"]
+            problems += config_diff(stored, config, sections, ignore)
+    return problems
+
+
+def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIdentity, list]:
+    """(identity, problems) of an evaluate directory written before identity records, from
+    its ``config.yaml`` (``python -m socialzoo.run_identity adopt``)."""
+    from omegaconf import OmegaConf
+
+    setting = setting_from_config(OmegaConf.create(dict(config)))
+    return setting.identity(), _legacy_problems(setting, Path(run_dir), None)
+
+
+def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_episodes: int,
+                     progress: bool, chunk: int,
+                     config: Mapping[str, Any] | None) -> dict[str, Any]:
+    env, _ = build(setting)  # fail fast, before any episode runs
+    from socialzoo.envs.core import check_layouts
+
+    check_layouts(env.config, (setting.seed_offset + k for k in range(setting.trials)),
+                  "trial")
+    identity = setting.identity()
+    open_run(run_dir, identity, ("episodes.csv", "summary.json"),
+             legacy=lambda: _legacy_problems(setting, run_dir, config),
+             fresh_hint=f"Evaluate into another directory (hydra.run.dir=...) or delete "
+                        f"{run_dir} to start fresh")
+    if config is not None:
+        from omegaconf import OmegaConf
+
+        atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(
+            dict(config))))
     path = run_dir / "episodes.csv"
     rows = [r for r in read_episodes(path) if r["trial"] < setting.trials]
     done = {r["trial"] for r in rows}
     todo = [k for k in range(setting.trials) if k not in done]
+    if todo and (run_dir / "summary.json").exists():  # it would describe fewer trials
+        (run_dir / "summary.json").unlink()
     episode_dir = str(run_dir / "episodes") if save_episodes > 0 else None
     tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
     bar = None
@@ -262,8 +432,10 @@ def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
     finally:
         if bar is not None:
             bar.close()
+    rows.sort(key=lambda r: r["trial"])  # aggregates in trial order, whatever finished first
     summary = {"setting": {**setting.row_prefix(), "trials": setting.trials,
                            "seed_offset": setting.seed_offset},
+               **summary_stamp(identity, len(rows)),
                **summarize_rows(rows)}
     atomic_write_text(run_dir / "summary.json", json.dumps(_jsonable(summary), indent=2))
     return summary

@@ -2,7 +2,9 @@
 
 * ``${sz.scaled:COUNT,${scale}}``: ``COUNT * scale`` rounded, at least 1 (the study's
   ``scale`` knob, conf/experiment/study_*.yaml);
-* ``${sz.jobs:CORES_PER_JOB}``: how many such jobs fit this machine's cores (at least 1).
+* ``${sz.jobs:CORES_PER_JOB}``: how many such jobs fit this machine's cores (at least 1);
+* ``${sz.run_hash:KIND}``: the short hash of a run's setting that default run-directory names
+  end with (:func:`socialzoo.run_identity.config_name_hash`).
 """
 
 from __future__ import annotations
@@ -29,7 +31,10 @@ def parallel_jobs(cores_per_job: int) -> int:
 
 
 def register_resolvers() -> None:
-    """Register ``sz.scaled`` and ``sz.jobs`` with OmegaConf (idempotent)."""
-    for name, fn in (("sz.scaled", scaled), ("sz.jobs", parallel_jobs)):
+    """Register ``sz.scaled``, ``sz.jobs`` and ``sz.run_hash`` with OmegaConf (idempotent)."""
+    from socialzoo.run_identity import config_name_hash
+
+    for name, fn in (("sz.scaled", scaled), ("sz.jobs", parallel_jobs),
+                     ("sz.run_hash", config_name_hash)):
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)

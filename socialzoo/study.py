@@ -180,11 +180,13 @@ class SpawnableJobs(Callback):
 class Job:
     """One job of a study sweep and the state of its run directory.
 
-    ``status``: ``done`` (complete), ``partial`` (resumable), ``todo`` (not started),
-    ``no_checkpoint`` (a test of a policy not trained yet) or ``stale`` (a test whose
-    checkpoint is newer than its episodes: not resumed, which would mix two policies; delete
-    the run directory to test the new one). ``done`` / ``total``: episodes (train) or trials
-    (test) finished and wanted.
+    ``status``: ``done`` (complete: its summary states this job's identity hash and enough
+    rows), ``partial`` (resumable), ``todo`` (not started), ``no_checkpoint`` (a test of a
+    policy not trained yet), ``conflict`` (the directory holds another setting,
+    :mod:`socialzoo.run_identity`: not run, which would mix two settings; ``detail`` names
+    the differing fields) or ``stale`` (a test, written before identity records, whose
+    checkpoint is newer than its episodes; delete the run directory to test the new one).
+    ``done`` / ``total``: episodes (train) or trials (test) finished and wanted.
     """
 
     experiment: str
@@ -194,6 +196,7 @@ class Job:
     done: int
     total: int
     checkpoint: str | None = None
+    detail: str = ""
 
 
 def _is_group(key: str) -> bool:
@@ -251,28 +254,90 @@ def _csv_rows(path: Path) -> int:
 
 def job_state(primary: str, cfg: DictConfig, run_dir: Path) -> tuple[str, int, int, str | None]:
     """(status, done, total, checkpoint) of a job from its run directory."""
+    status, done, total, checkpoint, _ = job_state_detail(primary, cfg, run_dir)
+    return status, done, total, checkpoint
+
+
+def _job_identity(primary: str, cfg: DictConfig):
+    if primary == "train":
+        from socialzoo.rl.trainer import settings_from_config
+
+        return settings_from_config(cfg).identity()
+    from socialzoo.evaluation import setting_from_config
+
+    return setting_from_config(cfg).identity()
+
+
+def _conflict(primary: str, cfg: DictConfig, run_dir: Path, markers: Sequence[str]) -> str:
+    """Why ``run_dir`` holds another setting than the job's ("" when it does not)."""
+    from socialzoo.run_identity import (
+        CONFIG_SECTIONS,
+        config_diff,
+        holds_results,
+        load_config,
+        read_identity,
+    )
+
+    if not holds_results(run_dir, markers):
+        return ""
+    try:
+        stored = read_identity(run_dir)
+    except ValueError as error:
+        return str(error)
+    if stored is not None:
+        return "; ".join(stored.diff(_job_identity(primary, cfg)))
+    try:
+        config = load_config(run_dir)
+    except ValueError as error:
+        return str(error)
+    if config is None:
+        return "results without identity.json or config.yaml"
+    sections, ignore, _ = CONFIG_SECTIONS[primary]
+    current = {k: OmegaConf.to_container(cfg[k], resolve=True) if OmegaConf.is_config(cfg[k])
+               else cfg[k] for k in sections if k in cfg}
+    return "; ".join(config_diff(config, current, sections, ignore))
+
+
+def job_state_detail(primary: str, cfg: DictConfig,
+                     run_dir: Path) -> tuple[str, int, int, str | None, str]:
+    """(status, done, total, checkpoint, detail) of a job from its run directory. A
+    directory holding another setting is a ``conflict`` (``detail`` names the differing
+    fields); a summary counts as done only when it states the job's identity hash (or,
+    written before identity records, when the directory's config.yaml is the job's)."""
     if primary == "train":
         total = int(cfg.train.episodes)
+        done = _csv_rows(run_dir / "episodes.csv")
+        conflict = _conflict(primary, cfg, run_dir, ("checkpoints/last.pt",
+                                                     "checkpoints/best.pt", "episodes.csv",
+                                                     "summary.json"))
+        if conflict:
+            return "conflict", done, total, None, conflict
         summary = _read_json(run_dir / "summary.json")
         if summary and summary.get("episodes", -1) >= total \
-                and (run_dir / "checkpoints" / "best.pt").exists():
-            return "done", int(summary["episodes"]), total, None
-        done = _csv_rows(run_dir / "episodes.csv")
+                and (run_dir / "checkpoints" / "best.pt").exists() \
+                and summary.get("identity") in (None, _job_identity(primary, cfg).hash):
+            return "done", int(summary["episodes"]), total, None, ""
         started = (run_dir / "checkpoints" / "last.pt").exists()
-        return ("partial" if started else "todo"), done, total, None
+        return ("partial" if started else "todo"), done, total, None, ""
     total = int(cfg.trials)
     checkpoint = None if cfg.checkpoint is None else str(cfg.checkpoint)
     episodes = run_dir / "episodes.csv"
-    if checkpoint is not None and episodes.exists() and Path(checkpoint).exists() \
-            and Path(checkpoint).stat().st_mtime > episodes.stat().st_mtime:
-        return "stale", _csv_rows(episodes), total, checkpoint
-    summary = _read_json(run_dir / "summary.json")
-    if summary and summary.get("episodes", -1) >= total:
-        return "done", int(summary["episodes"]), total, checkpoint
     if checkpoint is not None and not Path(checkpoint).exists():
-        return "no_checkpoint", 0, total, checkpoint
+        return "no_checkpoint", 0, total, checkpoint, ""
+    legacy = not (run_dir / "identity.json").exists()
+    if legacy and checkpoint is not None and episodes.exists() \
+            and Path(checkpoint).stat().st_mtime > episodes.stat().st_mtime:
+        return "stale", _csv_rows(episodes), total, checkpoint, ""
+    conflict = _conflict(primary, cfg, run_dir, ("episodes.csv", "summary.json"))
+    if conflict:
+        return "conflict", _csv_rows(episodes), total, checkpoint, conflict
+    summary = _read_json(run_dir / "summary.json")
+    if summary and summary.get("episodes", -1) >= total \
+            and summary.get("identity") in ((None,) if legacy else ()) + (
+                _job_identity(primary, cfg).hash,):
+        return "done", int(summary["episodes"]), total, checkpoint, ""
     done = min(total, _csv_rows(episodes))
-    return ("partial" if done else "todo"), done, total, checkpoint
+    return ("partial" if done else "todo"), done, total, checkpoint, ""
 
 
 @contextlib.contextmanager
@@ -301,9 +366,10 @@ def plan(experiment: str, overrides: Sequence[str] = ()) -> list[Job]:
         with _hydra(), _cached_interpolation_parses():
             for job, cfg in zip(jobs, job_configs(block, jobs), strict=True):
                 run_dir = run_dir_of(cfg)
-                status, done, total, checkpoint = job_state(primary, cfg, run_dir)
+                status, done, total, checkpoint, detail = job_state_detail(primary, cfg,
+                                                                           run_dir)
                 out.append(Job(block, tuple(job), run_dir, status, done, total,
-                               None if checkpoint is None else str(checkpoint)))
+                               None if checkpoint is None else str(checkpoint), detail))
     return out
 
 
@@ -342,6 +408,9 @@ def _block_commands(block: str, jobs: Sequence[Job]) -> list[list[str]]:
         if job.status == "no_checkpoint":
             log.warning("%s: skipping %s: checkpoint %s does not exist (train it first)",
                         block, job.run_dir, job.checkpoint)
+        elif job.status == "conflict":
+            log.warning("%s: skipping %s: it holds another setting (%s); delete it or point "
+                        "the study elsewhere", block, job.run_dir, job.detail)
         elif job.status == "stale":
             log.warning("%s: skipping %s: its checkpoint %s is newer than its episodes; "
                         "delete the directory to test the new checkpoint", block,
@@ -426,6 +495,7 @@ def collect(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[di
 
     tests: dict[tuple, dict] = {}
     trains = []
+    refused = []
     for base in runs_dirs:
         base = Path(base)
         if not base.is_dir():
@@ -436,6 +506,10 @@ def collect(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[di
                 continue
             run_dir = path.parent
             config = _load_yaml(run_dir / "config.yaml")
+            problems = summary_problems(run_dir, summary, config)
+            if problems:
+                refused.append(f"{run_dir}: " + "; ".join(problems))
+                continue
             if "setting" in summary:
                 row = _test_row(run_dir, summary, config, METRIC_NAMES)
                 key = tuple(row[k] for k in ("policy", "checkpoint", "scenario",
@@ -448,12 +522,57 @@ def collect(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[di
                 tests[key] = row
             elif "final_evaluation" in summary:
                 trains.append(_train_row(run_dir, summary, config))
+    if refused:
+        raise ValueError(f"{len(refused)} summary.json file(s) disagree with their run "
+                         f"directory (rerun those runs to finish them, or remove them):\n"
+                         + "\n".join(refused))
     order = ("policy", "train_scenario", "train_human_model", "scenario", "human_model",
              "n_humans", "noise", "run_dir")
     rows = sorted(tests.values(), key=lambda r: tuple(str(r[k]) if k not in
                                                       ("n_humans", "noise") else r[k]
                                                       for k in order))
     return rows, sorted(trains, key=lambda r: r["run_dir"])
+
+
+def _trial_rows(path: Path, trials: int) -> int:
+    """Rows of an evaluate ``episodes.csv`` with trial < ``trials``."""
+    try:
+        with path.open(newline="") as handle:
+            return sum(1 for row in csv.DictReader(handle)
+                       if str(row.get("trial", "")).isdigit() and int(row["trial"]) < trials)
+    except OSError:
+        return 0
+
+
+def summary_problems(run_dir: Path, summary: Mapping, config: Mapping) -> list[str]:
+    """Why a run's ``summary.json`` does not describe its directory (empty when it does):
+    it names another identity or extent than ``identity.json``, or counts other rows than
+    ``episodes.csv`` holds, or (written before identity records) covers fewer trials /
+    episodes than its ``config.yaml`` asks for."""
+    from socialzoo.run_identity import check_summary
+
+    if "setting" in summary:
+        trials = int((summary.get("setting") or {}).get("trials", 0) or 0)
+        rows = _trial_rows(run_dir / "episodes.csv", trials)
+        problems = check_summary(run_dir, summary, rows)
+        if "rows" not in summary and int(summary.get("episodes", -1)) != rows:
+            problems.append(f"summary.json counts {summary.get('episodes')} episodes, "
+                            f"episodes.csv holds {rows} of its {trials} trials")
+        wanted = config.get("trials")
+        if isinstance(wanted, int) and wanted != trials:
+            problems.append(f"config.yaml asks for {wanted} trials, summary.json covers "
+                            f"{trials}")
+        return problems
+    if "final_evaluation" in summary and "episodes" in summary:
+        rows = _csv_rows(run_dir / "episodes.csv")
+        problems = check_summary(run_dir, summary, rows) if "rows" in summary else []
+        wanted = (config.get("train") or {}).get("episodes") if "mappo" not in config else None
+        if isinstance(wanted, int) and isinstance(summary["episodes"], int) \
+                and summary["episodes"] < wanted:
+            problems.append(f"config.yaml asks for {wanted} episodes, summary.json covers "
+                            f"{summary['episodes']}")
+        return problems
+    return []
 
 
 def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]) -> dict:
@@ -1219,7 +1338,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "plan":
             jobs = plan(args.experiment, args.overrides)
             for job in jobs:
-                print(f"{job.status:13s} {job.done:>6d}/{job.total:<6d} {job.run_dir}")
+                print(f"{job.status:13s} {job.done:>6d}/{job.total:<6d} {job.run_dir}"
+                      + (f"  ({job.detail})" if job.detail else ""))
             counts: dict[str, int] = defaultdict(int)
             for job in jobs:
                 counts[job.status] += 1

@@ -312,12 +312,19 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     findings = json.loads((out / "findings.json").read_text())
     assert [f["number"] for f in findings] == list(range(1, 9))
     assert report.findings == out / "findings.md" and "| 8 |" in report.findings.read_text()
-    # a retrained policy: its old tests are stale, neither resumed nor counted as done
+    # touching the checkpoint changes nothing: its tests name it by content
     checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
     later = time.time() + 60
     os.utime(checkpoint, (later, later))
     assert {j.status for j in study.plan("study_test_main", trained)} == \
-        {"stale", "no_checkpoint"}
+        {"done", "no_checkpoint"}
+    # a retrained policy: its old tests hold another setting, neither resumed nor done
+    from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+
+    save_checkpoint(checkpoint, {**load_checkpoint(checkpoint), "episode": 12345})
+    jobs = study.plan("study_test_main", trained)
+    assert {j.status for j in jobs} == {"conflict", "no_checkpoint"}
+    assert all("checkpoint_sha256" in j.detail for j in jobs if j.status == "conflict")
     assert study.run("study_test_main", trained, dry_run=True) == []
 
 

@@ -51,7 +51,7 @@ mappo:
 
 hydra:
   run:
-    dir: runs/train/learned_humans_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}
+    dir: runs/train/learned_humans_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}_${sz.run_hash:learned_humans}
   sweep:
     dir: runs/train
-    subdir: learned_humans_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}
+    subdir: learned_humans_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}_${sz.run_hash:learned_humans}

@@ -45,6 +45,7 @@ hydra:
       _target_: socialzoo.study.SpawnableJobs
   sweep:
     dir: ${study.train_dir}
+    subdir: ${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}
   sweeper:
     params:
       policy: cadrl,lstm_rl,sarl

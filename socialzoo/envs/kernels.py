@@ -28,6 +28,8 @@ def holonomic_velocity(action, v_max, heading, out):
         vx = float(action[b, 0])
         vy = float(action[b, 1])
         speed = math.sqrt(vx * vx + vy * vy)
+        if math.isinf(speed):  # |action| beyond ~1e154: the squares overflow
+            speed = math.hypot(vx, vy)
         if speed > v_max:
             vx *= v_max / speed
             vy *= v_max / speed

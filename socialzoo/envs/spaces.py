@@ -65,7 +65,9 @@ def check_robot_action(cfg: EnvConfig, action: object) -> np.ndarray:
 
 
 def check_vector_action(agent: str, action: object) -> np.ndarray:
-    """Validate a 2-vector action: shape (2,), finite. Returns float64 [2]."""
+    """Validate a 2-vector action: shape (2,), real, finite. Returns float64 [2]."""
+    if np.iscomplexobj(action):
+        raise ValueError(f"action of {agent!r} must be real, got complex {action!r}")
     try:
         value = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError):

@@ -26,14 +26,17 @@ actor-critic ``lstm_rl`` (:mod:`socialzoo.rl.ac_trainer`) it holds the learner's
 validation episode and the torch RNG state. (The format name, "socialzoo.value_policy",
 predates the actor-critic and is kept so that older files still load.)
 
-Loading checks the format name and version and the observation layout, and fails with a
-message naming the difference.
+Loading verifies the file before trusting it: the archive's CRC-32 checksums (a damaged
+byte anywhere fails), the format name and version, the observation layout, weights present
+and finite, and their names and shapes against the recorded network (or the network kind's
+defaults where a checkpoint records no dims); it fails with a message naming the problem.
 """
 
 from __future__ import annotations
 
 import io
 import os
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -55,11 +58,18 @@ def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any]) -> None:
     atomic_write_bytes(path, buffer.getvalue())
 
 
-def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
-    """Read and validate a checkpoint; ValueError/FileNotFoundError with a clear message."""
+def load_checkpoint(path: str | os.PathLike, verify_weights: bool = True) -> dict[str, Any]:
+    """Read and validate a checkpoint; ValueError/FileNotFoundError with a clear message.
+
+    ``verify_weights=False`` leaves :func:`check_weights` to a caller that first checks
+    what kind of policy the file holds."""
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"checkpoint {str(path)!r} is a directory, not a checkpoint file "
+                         f"(e.g. {str(path / 'checkpoints' / 'best.pt')!r})")
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {str(path)!r} does not exist")
+    _check_archive(path)
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # not a torch file, or unsafe content
@@ -73,7 +83,56 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(f"checkpoint {str(path)!r} has format version {version!r}; this "
                          f"socialzoo reads version {FORMAT_VERSION}")
     check_layout(data.get("observation_layout"), f"checkpoint {str(path)!r}")
+    if verify_weights:
+        check_weights(data, f"checkpoint {str(path)!r}")
     return data
+
+
+def _check_archive(path: Path) -> None:
+    """ValueError when a torch zip archive fails its CRC-32 checks (damaged bytes)."""
+    if not zipfile.is_zipfile(path):
+        return  # not an archive: torch.load names what it is
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+        raise ValueError(f"checkpoint {str(path)!r} is damaged: {exc}") from None
+    if bad is not None:
+        raise ValueError(f"checkpoint {str(path)!r} is damaged: record {bad!r} fails its "
+                         f"CRC-32 check")
+
+
+def check_weights(data: dict[str, Any], label: str = "checkpoint") -> None:
+    """ValueError when a loaded checkpoint's ``weights`` are missing, not finite, or do not
+    fit its network (names and shapes; a network kind socialzoo cannot build, such as the
+    learned crowd's, is checked by its own loader)."""
+    weights = data.get("weights")
+    if not isinstance(weights, dict) or not weights:
+        raise ValueError(f"{label} holds no weights")
+    for name, tensor in weights.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise ValueError(f"{label}: weight {name!r} is not a tensor ({type(tensor).__name__})")
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            bad = int((~torch.isfinite(tensor)).sum())
+            raise ValueError(f"{label}: weight {name!r} holds {bad} non-finite value(s) "
+                             f"(NaN / inf): the run that wrote it diverged")
+    spec = data.get("network")
+    try:
+        net = build_network(spec) if isinstance(spec, dict) else None
+    except (ValueError, TypeError):
+        net = None  # not a robot network (e.g. a learned crowd): its loader checks it
+    if net is None:
+        return
+    expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+    found = {k: tuple(v.shape) for k, v in weights.items()}
+    missing = sorted(set(expected) - set(found))
+    extra = sorted(set(found) - set(expected))
+    wrong = [f"{k}: {found[k]}, the network has {expected[k]}" for k in sorted(expected)
+             if k in found and found[k] != expected[k]]
+    if missing or extra or wrong:
+        raise ValueError(f"{label}: its weights do not fit its network {spec}: "
+                         + "; ".join([*([f"missing {missing}"] if missing else []),
+                                      *([f"unexpected {extra}"] if extra else []), *wrong]))
 
 
 def build_network(spec: dict[str, Any]) -> torch.nn.Module:

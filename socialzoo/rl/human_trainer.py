@@ -37,6 +37,19 @@ from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.io import atomic_write_text
 from socialzoo.policies.learned_human import human_features, intent_from_action
+from socialzoo.run_identity import (
+    CONFIG_SECTIONS,
+    RunIdentity,
+    RunMismatch,
+    config_diff,
+    env_defaults,
+    env_fields,
+    holds_results,
+    load_config,
+    open_run,
+    run_lock,
+    summary_stamp,
+)
 from socialzoo.rl.mappo import (
     CRITICS,
     actor_from_checkpoint,
@@ -98,8 +111,29 @@ class HumanTrainSettings:
     eval_episodes: int = 100
     threads: int = 1
 
+    def identity(self) -> RunIdentity:
+        """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
+        every env field and every option but the torch threads; the iterations and the
+        final evaluation's size are its extent."""
+        fields = {k: v for k, v in dataclasses.asdict(self).items()
+                  if k not in ("env", "iterations", "eval_episodes", "threads")}
+        fields = {f"mappo.{k}" if k != "seed" else k: v for k, v in fields.items()}
+        return RunIdentity("learned_humans", {**fields, **env_fields(self.env)},
+                           {"iterations": self.iterations,
+                            "eval_episodes": self.eval_episodes}, env_defaults())
+
     def validate(self) -> None:
         """ValueError naming the first bad option."""
+        from socialzoo.rl.trainer import check_field_types
+
+        check_field_types(self, "mappo.")
+        if isinstance(self.hidden, str) or not isinstance(self.hidden, Sequence) \
+                or not self.hidden or any(isinstance(h, bool) or not isinstance(h, int)
+                                          or h < 1 for h in self.hidden):
+            raise ValueError(f"mappo.hidden must be a list of layer widths (integers >= 1), "
+                             f"got {self.hidden!r}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         for name in ("n_envs", "steps_per_batch", "iterations", "epochs", "minibatch_size",
                      "n_neighbors", "checkpoint_interval", "threads"):
             value = getattr(self, name)
@@ -174,6 +208,8 @@ class HumanTrainer:
             "env": _plain(dataclasses.asdict(self.s.env)), "config": _plain(self.config),
             "episode": self.iteration, "validation": self.history[-1] if self.history else None,
             "critic": self.s.critic, "training": None,
+            "identity": {"hash": self.s.identity().hash,
+                         "fields": dict(self.s.identity().fields)},
         }
         if training:
             payload["training"] = {
@@ -194,6 +230,15 @@ class HumanTrainer:
         state = data.get("training")
         if not state:
             raise ValueError(f"{str(path)!r} holds no training state to resume from")
+        stored = data.get("identity")
+        if stored is not None:
+            diff = RunIdentity("learned_humans", stored["fields"]).diff(self.s.identity())
+        else:  # a checkpoint from before identity records: its config, field by field
+            sections, ignore, _ = CONFIG_SECTIONS["learned_humans"]
+            diff = config_diff(data.get("config") or {}, self.config, sections, ignore)
+        if diff:
+            raise RunMismatch(f"cannot resume {str(path)!r}: it was trained with other "
+                              f"options: " + "; ".join(diff))
         dims = data["network"]["dims"]
         mine = {"n_neighbors": self.s.n_neighbors, "hidden": list(self.s.hidden),
                 "n_agents": self.n_agents}
@@ -213,14 +258,61 @@ class HumanTrainer:
 
     # -- training ---------------------------------------------------------------------------
 
-    def run(self, resume: bool = False) -> dict[str, Any]:
-        """Train (continuing from ``last.pt`` with ``resume``), evaluate, write the summary."""
+    #: Files that mean a run directory holds a learned-crowd run.
+    RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "iterations.csv",
+                    "summary.json")
+
+    def run(self, resume: bool = False, config_yaml: str | None = None) -> dict[str, Any]:
+        """Train (continuing from ``last.pt`` with ``resume``), evaluate, write the summary.
+
+        Holds the run directory's lock; starts only in a directory without results and
+        resumes only a run of the same identity (:mod:`socialzoo.run_identity`), then
+        writes ``config_yaml`` to ``config.yaml``."""
+        from socialzoo.envs.config import strict_bool
+
+        resume = strict_bool("resume", resume)
+        with run_lock(self.run_dir):
+            present = holds_results(self.run_dir, self.RESULT_FILES)
+            if present and not resume:
+                raise RunMismatch(f"run directory {self.run_dir} already holds a learned-crowd "
+                                  f"run ({', '.join(present)}); resume=true continues it (if "
+                                  f"it is this setting), or delete it / choose another "
+                                  f"hydra.run.dir to start fresh")
+            open_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
+                     legacy=self._legacy_problems,
+                     fresh_hint=f"resume=false with another hydra.run.dir (or delete "
+                                f"{self.run_dir}) starts fresh")
+            if config_yaml is not None:
+                atomic_write_text(self.run_dir / "config.yaml", config_yaml)
+            for stale in ("summary.json",):
+                if (self.run_dir / stale).exists():
+                    (self.run_dir / stale).unlink()
+            return self._run_locked(resume)
+
+    def _legacy_problems(self) -> list[str]:
+        """Why a directory without identity.json is not this run: its config.yaml (or, in
+        a directory without one, its last.pt's identity) differs."""
+        sections, ignore, _ = CONFIG_SECTIONS["learned_humans"]
+        stored = load_config(self.run_dir)
+        if stored is not None:
+            return config_diff(stored, self.config, sections, ignore)
+        last = self.run_dir / "checkpoints" / "last.pt"
+        identity = load_human_checkpoint(last).get("identity") if last.is_file() else None
+        if identity is None:
+            return ["config.yaml is missing"]
+        return RunIdentity("learned_humans", identity["fields"]).diff(self.s.identity())
+
+    def _run_locked(self, resume: bool) -> dict[str, Any]:
         s = self.s
         torch.set_num_threads(s.threads)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self._segment_start = time.perf_counter()
         if resume and (self.run_dir / "checkpoints" / "last.pt").is_file():
             self._resume()
+        else:  # a fresh run: no best.pt of an earlier attempt, no rows past the start
+            for stale in ("checkpoints/best.pt", "iterations.csv"):
+                if (self.run_dir / stale).exists():
+                    (self.run_dir / stale).unlink()
         env = HumanGroupEnv(s.env, batch_size=s.n_envs, seed=s.seed + 1000 * self.iteration,
                             n_neighbors=s.n_neighbors, robot_policy=_robot_policy(s))
         frames = s.n_envs * s.steps_per_batch
@@ -263,8 +355,10 @@ class HumanTrainer:
                                     s.eval_episodes, s.seed + 1_000_000, s.n_envs,
                                     robot_policy=_robot_policy(s)) if s.eval_episodes else {}
         summary = {"iterations": self.iteration, "frames": self.frames, "wall_time_s": wall,
+                   **summary_stamp(s.identity(), len(self.history)),
                    "best": list(self.best), "final_evaluation": evaluation}
-        atomic_write_text(self.run_dir / "summary.json", json.dumps(_plain(summary), indent=2))
+        atomic_write_text(self.run_dir / "summary.json",
+                          json.dumps(_json_safe(_plain(summary)), indent=2, allow_nan=False))
         return summary
 
     def _statistics(self, batch, returns: torch.Tensor, recent: deque) -> dict[str, float]:
@@ -366,6 +460,17 @@ def evaluate_crowd(checkpoint: str | Path, env_config: EnvConfig, episodes: int,
             "humans_collided": float(np.nanmean(table[:, 3]))}
 
 
+def _json_safe(value: Any) -> Any:
+    """NaN and infinities as None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def settings_from_config(cfg) -> HumanTrainSettings:
     """HumanTrainSettings of a resolved ``train.py +experiment=learned_humans`` config
     (its ``mappo`` section, the scenario / human_model groups, ``n_humans``, ``seed`` and
@@ -384,9 +489,9 @@ def settings_from_config(cfg) -> HumanTrainSettings:
     unknown = sorted(set(options) - known)
     if unknown:
         raise ValueError(f"unknown mappo option(s) {unknown}; valid: {sorted(known)}")
-    if "hidden" in options:
+    if isinstance(options.get("hidden"), list):
         options["hidden"] = tuple(options["hidden"])
-    settings = HumanTrainSettings(env=env, seed=int(cfg.seed), **options)
+    settings = HumanTrainSettings(env=env, seed=cfg.seed, **options)
     settings.validate()
     return settings
 
@@ -395,10 +500,28 @@ def train_from_config(cfg, run_dir: str | Path) -> dict[str, Any]:
     """``train.py``'s learned-humans branch: build, train (``cfg.resume``), summarise."""
     from omegaconf import OmegaConf
 
+    from socialzoo.envs.config import strict_bool
+
     settings = settings_from_config(cfg)
     trainer = HumanTrainer(settings, run_dir, config=OmegaConf.to_container(cfg, resolve=True),
-                           progress=bool(cfg.progress))
-    return trainer.run(resume=bool(cfg.resume))
+                           progress=strict_bool("progress", cfg.progress))
+    return trainer.run(resume=strict_bool("resume", cfg.resume),
+                       config_yaml=OmegaConf.to_yaml(cfg, resolve=True))
+
+
+def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIdentity, list]:
+    """(identity, problems) of a learned-crowd directory written before identity records,
+    from its ``config.yaml`` (``python -m socialzoo.run_identity adopt``)."""
+    from omegaconf import OmegaConf
+
+    settings = settings_from_config(OmegaConf.create(dict(config)))
+    problems = []
+    last = Path(run_dir) / "checkpoints" / "last.pt"
+    if last.exists():
+        sections, ignore, _ = CONFIG_SECTIONS["learned_humans"]
+        saved = load_human_checkpoint(last).get("config") or {}
+        problems += [f"last.pt {d}" for d in config_diff(saved, config, sections, ignore)]
+    return settings.identity(), problems
 
 
 def _csv_line(row: Mapping[str, float]) -> str:

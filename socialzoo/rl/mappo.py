@@ -35,7 +35,7 @@ from socialzoo.policies.learned_human import (
     observation_dim,
     observation_layout,
 )
-from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+from socialzoo.rl.checkpoint import check_weights, load_checkpoint, save_checkpoint
 
 GROUP = "human"
 OBS = (GROUP, "observation")
@@ -153,7 +153,7 @@ def save_human_checkpoint(path: str | os.PathLike, actor_weights: dict[str, torc
 def load_human_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
     """Read a learned-human checkpoint; ValueError when it holds another policy or was
     trained for another feature layout (naming the difference)."""
-    data = load_checkpoint(path)
+    data = load_checkpoint(path, verify_weights=False)
     if data.get("policy") != POLICY:
         raise ValueError(f"checkpoint {str(path)!r} holds policy {data.get('policy')!r}, not a "
                          f"learned crowd ({POLICY!r}: train.py +experiment=learned_humans)")
@@ -164,6 +164,7 @@ def load_human_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(f"checkpoint {str(path)!r} was trained for human observation layout "
                          f"{layout!r}; this socialzoo reads {FEATURE_VERSION!r} layouts like "
                          f"{expected!r}")
+    check_weights(data, f"checkpoint {str(path)!r}")
     return data
 
 

@@ -57,6 +57,20 @@ from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
+from socialzoo.run_identity import (
+    CONFIG_SECTIONS,
+    RunIdentity,
+    RunMismatch,
+    config_diff,
+    env_defaults,
+    env_fields,
+    file_sha256,
+    holds_results,
+    load_config,
+    open_run,
+    run_lock,
+    summary_stamp,
+)
 
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
 #: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.
@@ -117,6 +131,29 @@ class TrainSettings:
     max_training_humans: int | None = None
 
     def validate(self) -> None:
+        """ValueError naming the first bad option (types first: a string where a number or
+        a boolean belongs, a float seed, NaN rates)."""
+        for section, obj in (("", self), ("il.", self.il), ("train.", self.train),
+                             ("ac.", self.ac)):
+            check_field_types(obj, section)
+        if self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if self.final_eval_episodes < 0:
+            raise ValueError(f"final_eval_episodes must be >= 0, got {self.final_eval_episodes!r}")
+        for name, value in (("il.lr", self.il.lr), ("train.lr", self.train.lr)):
+            if not value > 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        for name, value in (("il.momentum", self.il.momentum),
+                            ("train.momentum", self.train.momentum)):
+            if not 0 <= value < 1:
+                raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+        if self.il.safety_space < 0:
+            raise ValueError(f"il.safety_space must be >= 0 (m), got {self.il.safety_space!r}")
+        if self.train.epsilon_decay < 1:
+            raise ValueError(f"train.epsilon_decay must be >= 1 (episodes), got "
+                             f"{self.train.epsilon_decay!r}")
+        if self.train.val_episodes < 0:
+            raise ValueError(f"train.val_episodes must be >= 0, got {self.train.val_episodes!r}")
         if self.policy not in TRAINABLE:
             raise ValueError(f"policy {self.policy!r} is not trainable by train.py; "
                              f"trainable policies: {list(TRAINABLE)}")
@@ -162,10 +199,110 @@ class TrainSettings:
     def network_spec(self) -> dict:
         return {"kind": self.policy, "dims": dict(self.network)}
 
+    def identity(self) -> RunIdentity:
+        """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
+        policy, network, seed, every env field and the schedule (the imitation warm
+        start by its content hash); not the lockstep batch sizes or threads. The RL
+        episodes and the final evaluation's size are its extent (a longer schedule
+        continues the same run; the final evaluation is redone by every session)."""
+        il = dataclasses.asdict(self.il)
+        del il["slots"]
+        if il["checkpoint"] is not None:
+            il["checkpoint"] = "sha256:" + file_sha256(il["checkpoint"])
+        train = dataclasses.asdict(self.train)
+        del train["episodes"], train["threads"]
+        fields = {"policy": self.policy, "network": self.network_spec(), "seed": self.seed,
+                  "max_training_humans": self.max_training_humans,
+                  **{f"il.{k}": v for k, v in il.items()},
+                  **{f"train.{k}": v for k, v in train.items()},
+                  **env_fields(self.env)}
+        if self.policy in ACTOR_CRITIC:
+            ac = dataclasses.asdict(self.ac)
+            del ac["slots"]
+            fields.update({f"ac.{k}": v for k, v in ac.items()})
+        return RunIdentity("train", fields, {"episodes": self.train.episodes,
+                                             "final_eval_episodes": self.final_eval_episodes},
+                           env_defaults())
+
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["env"] = _plain(dataclasses.asdict(self.env))
         return _plain(d)
+
+
+def settings_from_config(cfg: Any) -> TrainSettings:
+    """TrainSettings of a resolved ``train.py`` config; ValueError naming a bad option."""
+    from omegaconf import OmegaConf
+
+    policy = cfg.policy.name
+    if policy not in TRAINABLE:
+        raise ValueError(f"policy {policy!r} is not trainable by train.py; trainable "
+                         f"policies: {list(TRAINABLE)}")
+    env_options = OmegaConf.to_container(cfg.env, resolve=True) or {}
+    env = EnvConfig.from_kwargs(**{  # env options (e.g. a per-human env.human_model) win
+        "scenario": cfg.scenario.name,
+        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
+        "human_model": cfg.human_model.name,
+        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
+        "n_humans": cfg.n_humans, **env_options})
+    sections = {}
+    for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
+        options = OmegaConf.to_container(cfg.get(name, {}), resolve=True) or {}
+        known = {f for f in cls.__dataclass_fields__}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown {name} option(s) {unknown}; valid: {sorted(known)}")
+        sections[name] = cls(**options)
+    return TrainSettings(policy=policy,
+                         network=OmegaConf.to_container(cfg.policy.network, resolve=True),
+                         env=env, seed=cfg.seed, il=sections["il"],
+                         train=sections["train"], ac=sections["ac"],
+                         final_eval_episodes=cfg.final_eval_episodes,
+                         max_training_humans=cfg.policy.get("max_training_humans"))
+
+
+def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIdentity, list]:
+    """(identity, problems) of a train directory written before identity records, from
+    its ``config.yaml`` (``python -m socialzoo.run_identity adopt``): its ``last.pt`` must
+    hold the same config."""
+    from omegaconf import OmegaConf
+
+    settings = settings_from_config(OmegaConf.create(dict(config)))
+    settings.validate()
+    problems = []
+    last = Path(run_dir) / "checkpoints" / "last.pt"
+    if last.exists():
+        saved = load_checkpoint(last).get("config")
+        sections, ignore, _ = CONFIG_SECTIONS["train"]
+        if saved is not None:
+            problems += [f"last.pt {d}" for d in config_diff(saved, config, sections, ignore)]
+    return settings.identity(), problems
+
+
+def check_field_types(obj: Any, section: str = "") -> None:
+    """ValueError naming a dataclass field whose value is not of its annotated type: int
+    (not bool, not 1.5), float (a finite real number), bool (true / false only), str, or
+    those ``| None``."""
+    from socialzoo.envs.config import strict_bool
+
+    for f in dataclasses.fields(obj):
+        kinds = str(f.type).replace(" ", "").split("|")
+        value = getattr(obj, f.name)
+        name = f"{section}{f.name}"
+        if value is None and "None" in kinds:
+            continue
+        if kinds[0] == "bool":
+            setattr(obj, f.name, strict_bool(name, value))
+        elif kinds[0] == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an integer, got {value!r}")
+        elif kinds[0] == "float":
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        elif kinds[0] == "str":
+            if not isinstance(value, str):
+                raise ValueError(f"{name} must be a string, got {value!r}")
 
 
 def epsilon_at(episode: int, start: float = 0.5, end: float = 0.1, decay: int = 4000) -> float:
@@ -290,13 +427,74 @@ class RunBase(abc.ABC):
 
     s: TrainSettings
 
-    def run(self, resume: bool = False) -> dict:
+    #: Files that mean a run directory holds a training run.
+    RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "episodes.csv",
+                    "summary.json")
+
+    def run(self, resume: bool = False, config_yaml: str | None = None) -> dict:
         """Train (or continue with ``resume``); returns the final summary.
+
+        The run holds the run directory's lock throughout; it starts only in a directory
+        that holds no results, and resumes only a run of the same identity
+        (:mod:`socialzoo.run_identity`); ``config_yaml`` (``train.py``'s resolved config)
+        is written to ``config.yaml`` once that is checked.
 
         The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
         torch with ``train.threads``: a numba thread pool beside the optimizer competes
         for the same cores, and starting it resets the OpenMP thread count torch uses.
         """
+        from socialzoo.envs.config import strict_bool
+
+        resume = strict_bool("resume", resume)
+        self._check_crowds()
+        with run_lock(self.run_dir):
+            self._open(resume, config_yaml)
+            return self._run_locked(resume)
+
+    #: Episodes of each phase whose crowds are placed before a run starts.
+    CROWD_PROBES = 16
+
+    def _check_crowds(self) -> None:
+        """ValueError before any work when the training crowd does not fit (the first
+        episodes of each phase are placed as their resets would)."""
+        from socialzoo.envs.core import check_layouts
+
+        s, n = self.s, self.CROWD_PROBES
+        for phase, count in (("il", s.il.episodes), ("train", s.train.episodes),
+                             ("val", s.train.val_episodes), ("test", s.final_eval_episodes)):
+            check_layouts(s.env, (episode_seed(s.seed, phase, k) for k in range(min(n, count))),
+                          f"{phase} episode")
+
+    def _open(self, resume: bool, config_yaml: str | None) -> None:
+        present = holds_results(self.run_dir, self.RESULT_FILES)
+        if present and not resume:
+            raise RunMismatch(f"run directory {self.run_dir} already holds a training run "
+                              f"({', '.join(present)}); resume=true continues it (if it is "
+                              f"this setting), or delete it / choose another hydra.run.dir "
+                              f"to start fresh")
+        open_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
+                 legacy=self._legacy_problems,
+                 fresh_hint=f"resume=false with another hydra.run.dir (or delete "
+                            f"{self.run_dir}) starts fresh")
+        if config_yaml is not None:
+            atomic_write_text(self.run_dir / "config.yaml", config_yaml)
+        if (self.run_dir / "summary.json").exists():  # rewritten when this session ends
+            (self.run_dir / "summary.json").unlink()
+
+    def _legacy_problems(self) -> list[str]:
+        """Why a run directory without identity record is not this run: its config.yaml
+        (and its last.pt's config) differ from this run's config, field by field."""
+        sections, ignore, _ = CONFIG_SECTIONS["train"]
+        stored = load_config(self.run_dir)
+        if stored is not None:
+            return config_diff(stored, self.config, sections, ignore)
+        last = self.ckpt_dir / "last.pt"
+        identity = load_checkpoint(last).get("identity") if last.is_file() else None
+        if identity is None:
+            return ["config.yaml is missing"]
+        return RunIdentity("train", identity["fields"]).diff(self.s.identity())
+
+    def _run_locked(self, resume: bool) -> dict:
         from socialzoo.sim import set_sim_threads, substep
 
         sim_threads = substep._SIM_THREADS
@@ -317,6 +515,7 @@ class RunBase(abc.ABC):
             self.timings["total_this_session"] = time.perf_counter() - t_start
             self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
             summary = {"policy": self.s.policy, "episodes": self.episode,
+                       **summary_stamp(self.s.identity(), self.episode),
                        "best_validation_return": None if self.best_episode is None
                        else self.best_return,
                        "best_episode": self.best_episode, "final_evaluation": final,
@@ -329,13 +528,19 @@ class RunBase(abc.ABC):
 
     def _training_state(self, data: dict) -> dict:
         """The resume state of a ``last.pt`` after checking it belongs to this run."""
+        stored = data.get("identity")
+        if stored is not None:
+            diff = RunIdentity("train", stored["fields"]).diff(self.s.identity())
+            if diff:
+                raise RunMismatch("resume=true with options that differ from the "
+                                  "checkpoint's: " + "; ".join(diff))
         saved = data.get("config")
         if saved is not None:
-            diff = _config_diff(saved, self.config, ignore=("resume", "train.episodes",
-                                                            "progress", "tensorboard"))
+            sections, ignore, _ = CONFIG_SECTIONS["train"]
+            diff = config_diff(saved, self.config, sections, ignore)
             if diff:
-                raise ValueError("resume=true with options that differ from the checkpoint's: "
-                                 + "; ".join(diff))
+                raise RunMismatch("resume=true with options that differ from the checkpoint's: "
+                                  + "; ".join(diff))
         if data["network"] != self.s.network_spec():
             raise ValueError(f"checkpoint network {data['network']} differs from this run's "
                              f"{self.s.network_spec()}")
@@ -346,7 +551,9 @@ class RunBase(abc.ABC):
 
     def _checkpoint_payload(self) -> dict:
         """The checkpoint fields every run writes (``training`` filled in by ``last.pt``)."""
+        identity = self.s.identity()
         return {"policy": self.s.policy, "network": self.s.network_spec(),
+                "identity": {"hash": identity.hash, "fields": dict(identity.fields)},
                 "weights": {k: v.clone() for k, v in self.network.state_dict().items()},
                 "env": _plain(dataclasses.asdict(self.s.env)), "config": self.config,
                 "episode": self.episode, "validation": self.last_validation,
@@ -684,28 +891,6 @@ class Trainer(RunBase):
                                 eps=f"{row['epsilon']:.3f}", loss=f"{loss:.2e}", refresh=False)
         if bar is not None:
             bar.close()
-
-
-def _flatten(d: Mapping, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def _config_diff(saved: Mapping, current: Mapping, ignore: tuple[str, ...]) -> list[str]:
-    a, b = _flatten(saved), _flatten(current)
-    diff = []
-    for key in sorted(set(a) | set(b)):
-        if any(key == i or key.startswith(i + ".") for i in ignore) or key.startswith("hydra"):
-            continue
-        if a.get(key) != b.get(key):
-            diff.append(f"{key}: checkpoint {a.get(key)!r}, now {b.get(key)!r}")
-    return diff
 
 
 def _jsonable(value: Any) -> Any:

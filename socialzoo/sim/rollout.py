@@ -41,7 +41,8 @@ def rollout(
 
     Raises:
         ValueError: unknown model or parameter, bad shapes, NaN/inf, non-positive radius,
-            negative v_max, steps < 0, dt <= 0.
+            negative v_max, steps < 0, dt <= 0, an agent whose centre starts inside an
+            obstacle (circle or polygon: the models' repulsion has no direction there).
     """
     if isinstance(steps, bool) or not isinstance(steps, numbers.Integral) or steps < 0:
         raise ValueError(f"steps must be an integer >= 0, got {steps!r}")
@@ -51,6 +52,7 @@ def rollout(
     packed = pack_obstacles(obstacles)
     batched = np.ndim(init.get("position")) == 3 if isinstance(init, Mapping) else False
     state = CrowdState.from_init(init)
+    _check_outside_obstacles(state.position, packed, batched)
     motion.prepare(state)
     recorder = Recorder.allocate(int(steps), state.batch_size, state.n_agents)
     initial = (state.position.copy(), state.velocity.copy(), state.heading.copy(),
@@ -65,3 +67,31 @@ def rollout(
     if not batched:
         out = {k: v[:, 0] for k, v in out.items()}
     return out
+
+
+def _check_outside_obstacles(position: np.ndarray, packed: PackedObstacles,
+                             batched: bool) -> None:
+    """ValueError naming the first agent whose centre lies inside a circle or polygon."""
+    points = position.reshape(-1, 2)
+    n_agents = position.shape[-2]
+    if points.shape[0] == 0:
+        return
+    inside = []
+    for c, (cx, cy, r) in enumerate(packed.circles):
+        hit = np.hypot(points[:, 0] - cx, points[:, 1] - cy) < r
+        inside.append((hit, f"circle {c} (centre ({cx:g}, {cy:g}) m, radius {r:g} m)"))
+    for k in np.flatnonzero(packed.polyline_closed):
+        edges = packed.edges[packed.edge_owner == k]
+        ax, ay, bx, by = (edges[:, i][None] for i in range(4))
+        px, py = points[:, 0:1], points[:, 1:2]
+        crosses = ((ay > py) != (by > py)) & (
+            px < ax + (py - ay) * (bx - ax) / np.where(by == ay, 1.0, by - ay))
+        hit = crosses.sum(axis=1) % 2 == 1
+        inside.append((hit, f"polygon {k}"))
+    for hit, what in inside:
+        if hit.any():
+            index = int(np.flatnonzero(hit)[0])
+            batch, agent = divmod(index, n_agents)
+            where = f" of crowd {batch}" if batched else ""
+            raise ValueError(f"agent {agent}{where} starts inside obstacle {what} at "
+                             f"{tuple(float(v) for v in points[index])}: start it outside")

@@ -1,0 +1,542 @@
+"""What a run directory holds: its identity record, the check before resuming, its lock.
+
+Every run directory (``evaluate.py``, ``train.py``, the learned-crowd trainer) holds
+``identity.json``, written before any result::
+
+    {
+      "format": "socialzoo.run_identity", "format_version": 1,
+      "kind": "evaluate" | "train" | "learned_humans",
+      "fields": {"env.n_humans": 5, "policy": "sarl", "checkpoint_sha256": "...", ...},
+      "hash": "3f9c0a...",          # sha256 of kind + fields (canonical JSON), 16 hex digits
+      "extent": {"trials": 100},    # how far the run goes: may grow when it is resumed
+      "code_version": "socialzoo 0.1.0 (git d68e6aa)",   # recorded, never matched
+    }
+
+``fields`` is everything that changes the results: every :class:`~socialzoo.envs.EnvConfig`
+field (taken with :func:`dataclasses.asdict`, so new env options join by themselves), the
+policy and its parameters, the content hash (sha256) of every checkpoint the run reads,
+the seed offset, and for training the schedule and the seed. Options that do not change
+results (workers, lockstep batch sizes, threads, progress bars, devices, paths of files
+whose content is hashed) are left out. ``extent`` holds the trial / episode / iteration
+count and the size of a trainer's final evaluation (redone on every resume): a run extended
+to more of them is the same run.
+
+:func:`open_run` is what every run does first: take the directory's exclusive lock
+(:func:`run_lock`: a second writer fails naming the holder's PID), compare the stored
+identity with the requested one (a resume proceeds only when the fields match; otherwise
+:class:`RunMismatch` names each differing field and how to start fresh), and write the
+record. Directories written before identity records existed are checked field by field
+against their ``config.yaml`` (:func:`config_diff`, a field missing on either side counts
+as a mismatch) and adopted when they check out; ``python -m socialzoo.run_identity adopt
+RUN_DIR ...`` does the same for directories that are not about to be resumed.
+
+Summaries (``summary.json``) name the identity hash and the row count they summarise
+(:func:`summary_stamp`), are written after the rows, and :func:`check_summary` tells
+whether a summary still describes its directory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import errno
+import fcntl
+import functools
+import hashlib
+import json
+import math
+import numbers
+import os
+import subprocess
+import sys
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from socialzoo.io import atomic_write_text
+
+FORMAT = "socialzoo.run_identity"
+FORMAT_VERSION = 1
+RECORD = "identity.json"
+LOCK = ".lock"
+KINDS = ("evaluate", "train", "learned_humans")
+#: EnvConfig fields that do not change results (left out of identities).
+ENV_NON_RESULT_FIELDS = ("render_mode",)
+
+
+class RunMismatch(ValueError):
+    """A run directory holds another setting than the one requested."""
+
+
+class RunLocked(RuntimeError):
+    """Another process holds the run directory's lock."""
+
+
+# --------------------------------------------------------------------------- values
+
+def canonical(value: Any) -> Any:
+    """``value`` as plain JSON values with one spelling per number: mappings (keys as
+    strings), lists, strings, bools, None, floats (every non-bool number; NaN as "nan")."""
+    if isinstance(value, Mapping):
+        return {str(k): canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [canonical(v) for v in value]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return canonical(dataclasses.asdict(value))
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, numbers.Real):
+        number = float(value)
+        return number if math.isfinite(number) else repr(number)
+    if hasattr(value, "item"):  # numpy / torch scalars
+        return canonical(value.item())
+    return str(value)
+
+
+def digest(value: Any, length: int = 16) -> str:
+    """The first ``length`` hex digits of the sha256 of ``value``'s canonical JSON."""
+    text = json.dumps(canonical(value), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:length]
+
+
+def flatten(value: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}`` (an empty mapping stays one entry ``{}``)."""
+    out: dict[str, Any] = {}
+    for key, item in value.items():
+        name = f"{prefix}{key}"
+        if isinstance(item, Mapping) and item:
+            out.update(flatten(item, name + "."))
+        else:
+            out[name] = item
+    return out
+
+
+@functools.lru_cache(maxsize=512)
+def _file_sha256(path: str, size: int, mtime_ns: int) -> str:
+    sha = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            sha.update(block)
+    return sha.hexdigest()
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """sha256 (hex) of a file's content (cached by path, size and modification time);
+    FileNotFoundError naming a missing file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{str(path)!r} does not exist (or is not a file)")
+    stat = path.stat()
+    return _file_sha256(str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+
+
+def env_fields(config: Any) -> dict[str, Any]:
+    """Every field of an :class:`~socialzoo.envs.EnvConfig` that changes results, flat
+    (``env.<field>``); a learned crowd's checkpoint is named by its content hash."""
+    fields = {f"env.{k}": v for k, v in dataclasses.asdict(config).items()
+              if k not in ENV_NON_RESULT_FIELDS}
+    if fields.get("env.human_checkpoint"):
+        fields["env.human_checkpoint"] = "sha256:" + file_sha256(fields["env.human_checkpoint"])
+    return canonical(fields)
+
+
+@functools.lru_cache(maxsize=1)
+def env_defaults() -> dict[str, Any]:
+    """``env.<field>``: the default of every EnvConfig field (see :attr:`RunIdentity.defaults`)."""
+    from socialzoo.envs.config import EnvConfig
+
+    out = {}
+    for f in dataclasses.fields(EnvConfig):
+        if f.default is not dataclasses.MISSING:
+            out[f"env.{f.name}"] = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            out[f"env.{f.name}"] = f.default_factory()
+    return canonical(out)
+
+
+def code_version() -> str:
+    """``socialzoo <version> (git <commit>[+dirty])``, or without git where there is none."""
+    from socialzoo import __version__
+
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True, timeout=10, check=True)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain",
+                                "--untracked-files=no"], capture_output=True, text=True,
+                               timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return f"socialzoo {__version__}"
+    return (f"socialzoo {__version__} (git {commit.stdout.strip()}"
+            f"{'+dirty' if dirty.stdout.strip() else ''})")
+
+
+# --------------------------------------------------------------------------- configs
+
+#: Per run kind: the top-level config keys that change results, the dotted keys among them
+#: that do not (or that are the run's extent), and the keys a default run-directory name
+#: already spells.
+CONFIG_SECTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
+    "evaluate": (("scenario", "human_model", "policy", "n_humans", "env", "checkpoint",
+                  "seed_offset", "noise", "robot_visible"),
+                 (),
+                 ("policy.name", "scenario.name", "human_model.name", "n_humans", "noise")),
+    "train": (("scenario", "human_model", "policy", "n_humans", "seed", "env", "il", "train",
+               "ac", "final_eval_episodes"),
+              ("train.episodes", "final_eval_episodes", "train.threads", "il.slots",
+               "ac.slots"),
+              ("policy.name", "scenario.name", "human_model.name", "n_humans", "seed")),
+    "learned_humans": (("scenario", "human_model", "n_humans", "seed", "env", "mappo"),
+                       ("mappo.iterations", "mappo.eval_episodes", "mappo.threads"),
+                       ("scenario.name", "human_model.name", "n_humans", "seed")),
+}
+#: Config keys naming a checkpoint file: named by content in default directory names.
+CHECKPOINT_KEYS = ("checkpoint", "il.checkpoint", "env.human_checkpoint")
+
+
+def config_name_hash(kind: str, *, _root_: Any) -> str:
+    """``${sz.run_hash:KIND}``: 8 hex digits of everything in a config that changes the
+    results of a run of ``kind`` and that its default directory name does not spell (a
+    checkpoint by its content when the file exists). The run's extent (trials, episodes,
+    iterations) is left out, so an extended run finds its directory."""
+    from omegaconf import OmegaConf
+
+    if kind not in CONFIG_SECTIONS:
+        raise ValueError(f"sz.run_hash: run kind must be one of {sorted(CONFIG_SECTIONS)}, "
+                         f"got {kind!r}")
+    sections, ignore, spelled = CONFIG_SECTIONS[kind]
+    picked = {}
+    for section in sections:
+        if section in _root_:
+            node = _root_[section]
+            picked[section] = OmegaConf.to_container(node, resolve=True) \
+                if OmegaConf.is_config(node) else node
+    flat = {k: v for k, v in flatten(picked).items()
+            if k not in spelled and not any(k == i or k.startswith(i + ".") for i in ignore)}
+    for key in CHECKPOINT_KEYS:
+        if isinstance(flat.get(key), str) and Path(flat[key]).is_file():
+            flat[key] = "sha256:" + file_sha256(flat[key])
+    return digest(flat, 8)
+
+
+# --------------------------------------------------------------------------- identity
+
+@dataclasses.dataclass(frozen=True)
+class RunIdentity:
+    """What a run directory holds (see the module docstring).
+
+    Attributes:
+        kind: "evaluate", "train" or "learned_humans".
+        fields: flat ``{name: value}`` of everything that changes results.
+        extent: how far the run goes ({"trials": n}, {"episodes": n}, {"iterations": n}).
+    """
+
+    kind: str
+    fields: Mapping[str, Any]
+    extent: Mapping[str, int] = dataclasses.field(default_factory=dict)
+    #: Defaults of fields newer than some records: a stored record without such a field
+    #: matches a request holding its default (the behaviour before the option existed).
+    defaults: Mapping[str, Any] = dataclasses.field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"run kind must be one of {KINDS}, got {self.kind!r}")
+        object.__setattr__(self, "fields", canonical(dict(self.fields)))
+        object.__setattr__(self, "extent", {k: int(v) for k, v in self.extent.items()})
+        object.__setattr__(self, "defaults", canonical(dict(self.defaults)))
+
+    @property
+    def hash(self) -> str:
+        """16 hex digits identifying kind + fields (not the extent)."""
+        return digest({"kind": self.kind, "fields": self.fields})
+
+    def diff(self, other: RunIdentity) -> list[str]:
+        """``"name: stored X, requested Y"`` for every field that differs (``other`` is the
+        requested identity)."""
+        if self.kind != other.kind:
+            return [f"kind: stored {self.kind!r}, requested {other.kind!r}"]
+        out = []
+        for key in sorted(set(self.fields) | set(other.fields)):
+            a = self.fields.get(key, _MISSING)
+            b = other.fields.get(key, _MISSING)
+            if a is _MISSING and key in other.defaults and b == other.defaults[key]:
+                continue  # the stored run predates this option and had its default
+            if a != b:
+                out.append(f"{key}: stored {_show(a)}, requested {_show(b)}")
+        return out
+
+    def record(self) -> dict[str, Any]:
+        return {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": self.kind,
+                "fields": dict(self.fields), "hash": self.hash, "extent": dict(self.extent),
+                "code_version": code_version()}
+
+    @classmethod
+    def from_record(cls, data: Mapping[str, Any], source: str = "record") -> RunIdentity:
+        if not isinstance(data, Mapping) or data.get("format") != FORMAT:
+            raise ValueError(f"{source} is not a socialzoo run identity record")
+        if data.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{source} has format version {data.get('format_version')!r}; "
+                             f"this socialzoo reads version {FORMAT_VERSION}")
+        identity = cls(data["kind"], data["fields"], data.get("extent") or {})
+        if identity.hash != data.get("hash"):
+            raise ValueError(f"{source} is damaged: its fields hash to {identity.hash}, it "
+                             f"states {data.get('hash')!r}")
+        return identity
+
+
+class _Missing:
+    def __repr__(self) -> str:
+        return "(missing)"
+
+
+_MISSING = _Missing()
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def read_identity(run_dir: str | os.PathLike) -> RunIdentity | None:
+    """The identity record of a run directory (None when it has none); ValueError for a
+    damaged record."""
+    path = Path(run_dir) / RECORD
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except ValueError as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc}); delete it and run "
+                         f"`python -m socialzoo.run_identity adopt {run_dir}`") from None
+    return RunIdentity.from_record(data, str(path))
+
+
+def write_identity(run_dir: str | os.PathLike, identity: RunIdentity) -> Path:
+    path = Path(run_dir) / RECORD
+    atomic_write_text(path, json.dumps(identity.record(), indent=2, sort_keys=True))
+    return path
+
+
+def config_diff(stored: Mapping[str, Any], current: Mapping[str, Any],
+                sections: Sequence[str], ignore: Sequence[str] = ()) -> list[str]:
+    """Field-by-field comparison of two resolved configs over ``sections`` (top-level keys
+    that change results), leaving out ``ignore`` (dotted keys or prefixes). A field present
+    on one side only counts as a difference. Returns ``"key: stored X, requested Y"``."""
+    def pick(config: Mapping[str, Any]) -> dict[str, Any]:
+        out = {}
+        for section in sections:
+            if section in config:
+                value = config[section]
+                out.update(flatten({section: value}) if isinstance(value, Mapping) and value
+                           else {section: value})
+        return {k: canonical(v) for k, v in out.items()
+                if not any(k == i or k.startswith(i + ".") for i in ignore)}
+
+    a, b = pick(stored), pick(current)
+    return [f"{key}: stored {_show(a.get(key, _MISSING))}, requested "
+            f"{_show(b.get(key, _MISSING))}"
+            for key in sorted(set(a) | set(b)) if a.get(key, _MISSING) != b.get(key, _MISSING)]
+
+
+def load_config(run_dir: str | os.PathLike) -> dict[str, Any] | None:
+    """A run directory's ``config.yaml`` as plain values (None when missing)."""
+    from omegaconf import OmegaConf
+
+    path = Path(run_dir) / "config.yaml"
+    if not path.is_file():
+        return None
+    try:
+        return OmegaConf.to_container(OmegaConf.load(path), resolve=False) or {}
+    except Exception as exc:  # malformed YAML
+        raise ValueError(f"{path} is not a readable config ({exc})") from None
+
+
+# --------------------------------------------------------------------------- the lock
+
+@contextlib.contextmanager
+def run_lock(run_dir: str | os.PathLike) -> Iterator[Path]:
+    """Hold the exclusive lock of a run directory (``<run_dir>/.lock``, ``fcntl.flock``;
+    the kernel drops it when the process dies, so a killed run leaves no stale lock).
+
+    Raises:
+        RunLocked: another process holds it (naming its PID).
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # not inherited by child processes
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise
+            holder = _holder(path)
+            raise RunLocked(f"run directory {run_dir} is in use by process {holder} (lock "
+                            f"{path}); wait for it to finish, stop it, or write into another "
+                            f"directory") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        try:
+            yield path
+        finally:
+            with contextlib.suppress(OSError):
+                os.ftruncate(fd, 0)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
+
+
+def _holder(path: Path) -> str:
+    try:
+        text = path.read_text().strip()
+    except OSError:
+        text = ""
+    return f"PID {text}" if text.isdigit() else "(unknown PID)"
+
+
+# --------------------------------------------------------------------------- opening a run
+
+def holds_results(run_dir: str | os.PathLike, markers: Iterable[str]) -> list[str]:
+    """The result files (relative names from ``markers``) present in ``run_dir``."""
+    run_dir = Path(run_dir)
+    return [m for m in markers if (run_dir / m).exists()]
+
+
+def open_run(run_dir: str | os.PathLike, identity: RunIdentity, markers: Sequence[str],
+             legacy: Any = None, fresh_hint: str = "") -> str:
+    """Check that ``run_dir`` may receive the run ``identity`` and write its record.
+
+    Call it holding :func:`run_lock`. Returns "new" (no results there), "same" (results of
+    this identity: resume them) or "adopted" (results without a record that check out
+    against ``legacy()``, a callable returning the differing fields).
+
+    Raises:
+        RunMismatch: the directory holds another setting (each differing field named) or
+            results without a record that cannot be checked.
+    """
+    run_dir = Path(run_dir)
+    stored = read_identity(run_dir)
+    present = holds_results(run_dir, markers)
+    hint = fresh_hint or f"write into another directory or delete {run_dir} to start fresh"
+    if stored is not None:
+        diff = stored.diff(identity)
+        if diff and present:
+            raise RunMismatch(f"run directory {run_dir} holds another setting ({len(diff)} "
+                              f"field(s) differ): " + "; ".join(diff) + f". {hint}")
+        state = "same" if present else "new"
+    elif present:
+        diff = legacy() if legacy is not None else [
+            f"{RECORD} is missing and this run cannot check the results {present}"]
+        if diff:
+            raise RunMismatch(f"run directory {run_dir} holds results {present} without an "
+                              f"identity record, and they do not check out against this "
+                              f"run: " + "; ".join(diff) + f". {hint}")
+        state = "adopted"
+    else:
+        state = "new"
+    write_identity(run_dir, identity)
+    return state
+
+
+# --------------------------------------------------------------------------- summaries
+
+def summary_stamp(identity: RunIdentity, rows: int) -> dict[str, Any]:
+    """The fields a ``summary.json`` states about what it summarises."""
+    return {"identity": identity.hash, "rows": int(rows), "extent": dict(identity.extent)}
+
+
+def check_summary(run_dir: str | os.PathLike, summary: Mapping[str, Any],
+                  csv_rows: int) -> list[str]:
+    """Why ``summary`` (of ``run_dir``) does not describe the directory's results: its
+    identity hash is not the directory's, its row count is not the ``csv_rows`` it should
+    summarise, or its extent is not the directory's. Empty when it does (or when it
+    predates identity records and states nothing to check)."""
+    problems = []
+    if "rows" in summary and int(summary["rows"]) != int(csv_rows):
+        problems.append(f"summary.json summarises {summary['rows']} rows, episodes.csv holds "
+                        f"{csv_rows}")
+    if "identity" in summary:
+        stored = read_identity(run_dir)
+        if stored is None:
+            problems.append(f"summary.json names identity {summary['identity']} but the "
+                            f"directory has no {RECORD}")
+        else:
+            if stored.hash != summary["identity"]:
+                problems.append(f"summary.json summarises setting {summary['identity']}, the "
+                                f"directory holds {stored.hash}")
+            if dict(summary.get("extent") or {}) != dict(stored.extent):
+                problems.append(f"summary.json covers {summary.get('extent')}, the directory's "
+                                f"run goes to {stored.extent} (unfinished: rerun it)")
+    return problems
+
+
+# --------------------------------------------------------------------------- CLI
+
+def adopt(run_dir: str | os.PathLike, dry_run: bool = False) -> RunIdentity:
+    """Write the identity record of a run directory written before records existed, from
+    its ``config.yaml``, after checking that its results belong to that config.
+
+    Raises:
+        RunMismatch / ValueError / FileNotFoundError: it does not check out (naming why).
+    """
+    run_dir = Path(run_dir)
+    config = load_config(run_dir)
+    if config is None:
+        raise FileNotFoundError(f"{run_dir} has no config.yaml: its setting is unknown")
+    if "mappo" in config:
+        from socialzoo.rl.human_trainer import adoption_identity
+    elif "trials" in config:
+        from socialzoo.evaluation import adoption_identity
+    elif "train" in config:
+        from socialzoo.rl.trainer import adoption_identity
+    else:
+        raise ValueError(f"{run_dir}/config.yaml is neither an evaluate nor a train config")
+    with run_lock(run_dir):
+        identity, problems = adoption_identity(run_dir, config)
+        stored = read_identity(run_dir)
+        if stored is not None:
+            diff = stored.diff(identity)
+            if diff:
+                raise RunMismatch(f"{run_dir}/{RECORD} disagrees with its config.yaml: "
+                                  + "; ".join(diff))
+        if problems:
+            raise RunMismatch(f"{run_dir} does not check out against its config.yaml: "
+                              + "; ".join(problems))
+        if not dry_run:
+            write_identity(run_dir, identity)
+    return identity
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m socialzoo.run_identity",
+        description="Run directory identity records (identity.json).")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_adopt = sub.add_parser("adopt", help="write the record of run directories written "
+                                           "before records existed, when they check out")
+    p_adopt.add_argument("run_dirs", nargs="+")
+    p_adopt.add_argument("--dry-run", action="store_true", help="check only")
+    p_show = sub.add_parser("show", help="print a run directory's identity record")
+    p_show.add_argument("run_dirs", nargs="+")
+    args = parser.parse_args(argv)
+    failed = 0
+    for run_dir in args.run_dirs:
+        try:
+            if args.command == "adopt":
+                identity = adopt(run_dir, dry_run=args.dry_run)
+                print(f"{'checks out' if args.dry_run else 'adopted'} {run_dir}: "
+                      f"{identity.kind} {identity.hash}")
+            else:
+                identity = read_identity(run_dir)
+                print(f"{run_dir}: " + ("no identity record" if identity is None else
+                                        json.dumps(identity.record(), indent=2)))
+        except (ValueError, FileNotFoundError, RuntimeError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            failed += 1
+    return 2 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
