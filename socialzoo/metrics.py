@@ -32,7 +32,12 @@ sample ``i``.
 
 * ``success``, ``collision``, ``timeout``: 0/1 from ``outcome`` (the environment decides
   the outcome; under the test semantics a collision is any substep with
-  ``min_step_distance < 0``, a success is the robot within ``r_r`` of its goal).
+  ``min_step_distance < 0`` or a robot path touching a static obstacle, a success is the
+  robot within ``r_r`` of its goal).
+* ``collision_human``, ``collision_obstacle``: 0/1, a collision with a human / with a
+  static obstacle (``collided_with``; a step touching both counts for both), so
+  ``collision`` is their union. A collision record that names nothing was hit is a
+  collision with a human (the only kind of older records).
 * ``time_to_goal``: ``T * dt`` (s).
 * ``path_length``: ``sum_{i=1..T} |p_i - p_{i-1}|`` (m).
 * ``average_speed``: mean of ``|v_i|`` over the executed velocities ``v_1 .. v_T``.
@@ -86,9 +91,12 @@ from dataclasses import dataclass
 import numpy as np
 
 OUTCOMES = ("success", "collision", "timeout")
+#: What a collision can hit (:attr:`EpisodeRecord.collided_with`).
+COLLISION_KINDS = ("human", "obstacle")
 
 #: Metrics averaged over all trials.
-ALL_TRIAL_METRICS = ("success", "collision", "timeout", "spl", "discounted_return")
+ALL_TRIAL_METRICS = ("success", "collision", "timeout", "collision_human", "collision_obstacle",
+                     "spl", "discounted_return")
 
 #: Metrics averaged over successful episodes only.
 SUCCESS_ONLY_METRICS = (
@@ -107,6 +115,8 @@ METRIC_NAMES = (
     "success",
     "collision",
     "timeout",
+    "collision_human",
+    "collision_obstacle",
     "time_to_goal",
     "path_length",
     "average_speed",
@@ -183,6 +193,8 @@ class EpisodeRecord:
         outcome: "success", "collision" or "timeout".
         human_goal: [N, 2] each human's first goal (m), or None when not recorded; read by
             :mod:`socialzoo.crowd_metrics`.
+        collided_with: what a ``"collision"`` hit, a subset of :data:`COLLISION_KINDS`
+            (empty for other outcomes; empty on a collision means a human).
 
     Raises:
         ValueError: inconsistent shapes (naming the field), non-finite values, dt <= 0,
@@ -201,6 +213,7 @@ class EpisodeRecord:
     min_step_distance: np.ndarray
     outcome: str
     human_goal: np.ndarray | None = None
+    collided_with: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.validate()
@@ -227,6 +240,16 @@ class EpisodeRecord:
         self.robot_radius = robot_radius
         if self.outcome not in OUTCOMES:
             raise ValueError(f"outcome must be one of {OUTCOMES}, got {self.outcome!r}")
+        if isinstance(self.collided_with, str):
+            raise ValueError(f"collided_with must be a tuple of {COLLISION_KINDS}, got the "
+                             f"string {self.collided_with!r}")
+        self.collided_with = tuple(self.collided_with)
+        unknown = [kind for kind in self.collided_with if kind not in COLLISION_KINDS]
+        if unknown:
+            raise ValueError(f"collided_with holds {unknown}; kinds are {COLLISION_KINDS}")
+        if self.collided_with and self.outcome != "collision":
+            raise ValueError(f"collided_with={self.collided_with} needs outcome 'collision', "
+                             f"got {self.outcome!r}")
 
         self.rewards = _array("rewards", self.rewards, (None,))
         t = self.rewards.shape[0]
@@ -297,6 +320,8 @@ def episode_metrics(
     t_steps = record.n_steps
     success = record.outcome == "success"
     collision = record.outcome == "collision"
+    hit_obstacle = collision and "obstacle" in record.collided_with
+    hit_human = collision and ("human" in record.collided_with or not record.collided_with)
 
     steps = np.diff(record.robot_position, axis=0)
     path = float(np.sum(np.linalg.norm(steps, axis=1)))
@@ -330,6 +355,8 @@ def episode_metrics(
         "success": float(success),
         "collision": float(collision),
         "timeout": float(record.outcome == "timeout"),
+        "collision_human": float(hit_human),
+        "collision_obstacle": float(hit_obstacle),
         "time_to_goal": t_steps * dt,
         "path_length": path,
         "average_speed": _mean_norm(velocity),

@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from socialzoo.scenarios import make_scenario
 from socialzoo.sim import MODELS
 from socialzoo.sim.mixed import per_model_params
 
@@ -111,6 +112,12 @@ class EnvConfig:
     Observation:
         noise: Gaussian noise on the humans' positions/velocities relative to the robot, as a
             fraction of their magnitude (study: up to 0.3).
+        robot_sees_obstacles: True (default): each of the scenario's K static obstacles is
+            one more neighbour row of the robot's observation, after the humans, in the
+            humans' 7-feature layout (a disc: centre and radius; a polygon or segment: its
+            boundary point closest to the robot, radius 0; velocity, heading and omega 0;
+            never noisy), so the robot's vector is ``[9 + 7(N + K)]``
+            (:mod:`socialzoo.envs.observations`). False: the robot sees only the humans.
         obs_dtype: "float32" (default) or "float64".
         observation_frame: the frame of the robot's observation: "world" (default, the
             study's), "robot" (origin at the robot, x along its heading) or "goal" (origin
@@ -148,6 +155,7 @@ class EnvConfig:
     gamma: float = 0.9
     progress_reward: float = 0.0
     noise: float = 0.0
+    robot_sees_obstacles: bool = True
     obs_dtype: str = "float32"
     observation_frame: str = "world"
     render_mode: str | None = None
@@ -164,12 +172,13 @@ class EnvConfig:
             learned = (learned,)
         object.__setattr__(self, "learned_humans", tuple(learned))
         object.__setattr__(self, "human_reward", _human_reward(self.human_reward))
-        for option in dataclasses.fields(self):  # every boolean option: true / false only
-            if option.type in ("bool", bool):
-                object.__setattr__(self, option.name,
-                                   strict_bool(option.name, getattr(self, option.name)))
+        if not isinstance(self.robot, bool):
+            raise ValueError(f"robot must be True or False, got {self.robot!r}")
         if not self.robot:
             object.__setattr__(self, "robot_visible", False)
+        if not isinstance(self.robot_sees_obstacles, bool):
+            raise ValueError(f"robot_sees_obstacles must be True or False, got "
+                             f"{self.robot_sees_obstacles!r}")
         n = self.n_humans
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 0:
             raise ValueError(f"n_humans must be an integer >= 0, got {n!r}")
@@ -241,6 +250,14 @@ class EnvConfig:
         return tuple(h in self.learned_humans for h in self.human_names)
 
     @property
+    def n_obstacle_rows(self) -> int:
+        """K, the obstacle rows of the robot's observation: the scenario's static obstacle
+        count when ``robot_sees_obstacles`` (and there is a robot), else 0."""
+        if not (self.robot and self.robot_sees_obstacles):
+            return 0
+        return make_scenario(self.scenario, **self.scenario_params).obstacle_count()
+
+    @property
     def human_names(self) -> tuple[str, ...]:
         return tuple(f"human_{i}" for i in range(self.n_humans))
 
@@ -287,18 +304,6 @@ class EnvConfig:
             raise UnknownOptionError(f"unknown env option(s) {unknown}; valid options: "
                                      f"{sorted(known)} ({python})")
         return cls(**kwargs)
-
-
-def strict_bool(name: str, value: object) -> bool:
-    """``value`` as a bool: True / False, or the strings "true" / "false" (any case);
-    ValueError naming ``name`` for anything else ("no", "off", 0, 1, ...)."""
-    if isinstance(value, bool):
-        return value
-    if getattr(value, "dtype", None) == bool and getattr(value, "shape", None) == ():
-        return bool(value)  # a numpy bool
-    if isinstance(value, str) and value.lower() in ("true", "false"):
-        return value.lower() == "true"
-    raise ValueError(f"{name} must be true or false, got {value!r}")
 
 
 def _crowd_models(spec: object, n: int) -> str | tuple[str, ...]:

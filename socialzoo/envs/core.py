@@ -15,12 +15,14 @@ One :meth:`step` (one robot decision, ``robot_step`` s):
    (p += u dt) together and report the closest robot-human surface distance;
 4. time advances, the reward is computed (in ``"substeps"`` mode from the substeps), and
    the scenario's rules (goal lists, respawns) run where a human is near its goal.
+
+The robot's observation holds the humans, then (``config.robot_sees_obstacles``) one row
+per static obstacle, ``n_obstacle_rows`` = K of them (see
+:mod:`socialzoo.envs.observations`).
 """
 
 from __future__ import annotations
 
-import numbers
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +31,7 @@ from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.human_reward import first_goal_done, human_step, weights_tuple
 from socialzoo.envs.kernels import (
     agent_features,
+    closest_boundary_points,
     finish_recorded_step,
     finish_step,
     holonomic_velocity,
@@ -41,6 +44,7 @@ from socialzoo.envs.kernels import (
 from socialzoo.envs.noise import noisy_relative
 from socialzoo.envs.observations import (  # noqa: F401  (the layout, re-exported)
     AGENT_FEATURES,
+    AGENT_SIZE,
     HUMAN_POSITION,
     HUMAN_RADIUS,
     HUMAN_ROBOT_FEATURES,
@@ -55,7 +59,14 @@ from socialzoo.envs.observations import (  # noqa: F401  (the layout, re-exporte
     human_observation_size,
     robot_observation_size,
 )
-from socialzoo.envs.reward import NONE, OUTCOME_NAMES, SUCCESS, TIMEOUT, lookahead_min_distance
+from socialzoo.envs.reward import (
+    COLLISION,
+    NONE,
+    OUTCOME_NAMES,
+    SUCCESS,
+    TIMEOUT,
+    lookahead_min_distance,
+)
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
@@ -145,7 +156,17 @@ class SocialNavCore:
         # (kernels.finish_recorded_step) on these buffers of self._records[0]
         self._fused_record = record and b == 1
         self._record_buffers: tuple[np.ndarray, ...] | None = None
-        self._obs_shapes = ((b, robot_observation_size(n)), (b, n, human_observation_size(n)))
+        #: K, the static obstacles the robot sees: rows n .. n + K - 1 of its neighbours
+        self.n_obstacle_rows = config.n_obstacle_rows
+        k = self.n_obstacle_rows
+        self._sees_obstacles = bool(config.robot) and config.robot_sees_obstacles
+        # the obstacle rows of every episode [B, K, 7]: discs set at reset, the closest
+        # boundary points of polygons/segments (episode -> (edges, row of each edge))
+        # refreshed for the robot's position whenever an observation is made
+        self._obstacle_rows = np.zeros((b, k, AGENT_SIZE))
+        self._polylines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._obs_shapes = ((b, robot_observation_size(n, k)),
+                            (b, n, human_observation_size(n)))
         self.finished_records: list[EpisodeRecord | None] = [None] * b
         # humans-only mode (config.robot False) and the per-human bookkeeping of
         # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
@@ -171,11 +192,7 @@ class SocialNavCore:
     # -- episodes ---------------------------------------------------------------------------
 
     def reset(self, index: int, seed: int | None = None) -> Layout:
-        """Start a new episode in slot ``index``; ``seed`` (an integer >= 0) restarts that
-        slot's stream."""
-        if seed is not None and (isinstance(seed, bool | np.bool_)
-                                 or not isinstance(seed, numbers.Integral) or seed < 0):
-            raise ValueError(f"seed must be an integer >= 0 or None, got {seed!r}")
+        """Start a new episode in slot ``index``; ``seed`` restarts that slot's stream."""
         if seed is not None:
             self.rngs[index] = np.random.default_rng(seed)
         layout = self.scenario.sample(self.n_humans, self.rngs[index],
@@ -186,6 +203,8 @@ class SocialNavCore:
         self.obstacles[index] = pack_obstacles(layout.obstacles)
         self._has_obstacles[index] = len(self.obstacles[index]) > 0
         self._any_obstacles = bool(self._has_obstacles.any())
+        if self._sees_obstacles:
+            self._set_obstacle_rows(index)
         s = self.state
         s.position[index] = layout.position
         s.velocity[index] = 0.0
@@ -308,7 +327,7 @@ class SocialNavCore:
                 self._apply_scenario_rules(self._near[:near])
                 buffers[2][self.steps[0]] = s.position[0]  # the humans after the rules
             if outcome[0] != NONE:
-                self._finish_record(0, int(self.steps[0]), outcome[0])
+                self._finish_record(0, int(self.steps[0]), outcome[0], distance, hit_obstacle)
         else:
             near = finish_step(end, self.robot_goal, robot.radius, distance, hit_obstacle,
                                self.time, self.steps, self.discounted_return, self.needs_reset,
@@ -317,7 +336,7 @@ class SocialNavCore:
             if near:
                 self._apply_scenario_rules(self._near[:near])
             if self.record:
-                self._record_step(reward, min_dist, outcome)
+                self._record_step(reward, min_dist, outcome, distance, hit_obstacle)
         return StepResult(reward, terminated, truncated, outcome, min_dist, human_reward)
 
     def _advance_humans(self, drive: Drive | None) -> np.ndarray:
@@ -480,7 +499,9 @@ class SocialNavCore:
 
     # -- recording --------------------------------------------------------------------------
 
-    def _record_step(self, reward: np.ndarray, min_dist: np.ndarray, outcome: np.ndarray) -> None:
+    def _record_step(self, reward: np.ndarray, min_dist: np.ndarray, outcome: np.ndarray,
+                     distance: np.ndarray | None = None,
+                     hit_obstacle: np.ndarray | None = None) -> None:
         for b, rec in enumerate(self._records):
             if rec is None:
                 continue
@@ -489,12 +510,19 @@ class SocialNavCore:
                         reward, min_dist, rec["robot_position"], rec["robot_velocity"],
                         rec["human_position"], rec["rewards"], rec["min_step_distance"])
             if outcome[b] != NONE:
-                self._finish_record(b, k, outcome[b])
+                self._finish_record(b, k, outcome[b], distance, hit_obstacle)
 
-    def _finish_record(self, b: int, k: int, outcome: int) -> None:
-        """Episode ``b`` ended after step ``k``: its record becomes an EpisodeRecord."""
+    def _finish_record(self, b: int, k: int, outcome: int, distance: np.ndarray | None = None,
+                       hit_obstacle: np.ndarray | None = None) -> None:
+        """Episode ``b`` ended after step ``k``: its record becomes an EpisodeRecord. A
+        collision names what was hit: a human (the step's ``distance`` [B] < 0) and/or a
+        static obstacle (``hit_obstacle`` [B])."""
         rec = self._records[b]
         layout = self.layouts[b]
+        collided_with: tuple[str, ...] = ()
+        if outcome == COLLISION and distance is not None:
+            collided_with = tuple(kind for kind, hit in (
+                ("human", distance[b] < 0.0), ("obstacle", bool(hit_obstacle[b]))) if hit)
         self.finished_records[b] = EpisodeRecord(
             dt=self.config.robot_step,
             robot_position=rec["robot_position"][:k + 1],
@@ -508,22 +536,58 @@ class SocialNavCore:
             min_step_distance=rec["min_step_distance"][:k],
             outcome=OUTCOME_NAMES[int(outcome)],
             human_goal=self.first_goal[b].copy(),
+            collided_with=collided_with,
         )
         self._records[b] = None
         self._record_buffers = None
 
     # -- observations -----------------------------------------------------------------------
 
+    def _set_obstacle_rows(self, index: int) -> None:
+        """Episode ``index``'s obstacle rows from its new layout: each disc's centre and
+        radius; the polygons and segments get their closest points with each observation."""
+        packed, k = self.obstacles[index], self.n_obstacle_rows
+        if len(packed) != k:
+            raise ValueError(
+                f"scenario {self.config.scenario!r} declares {k} static obstacle(s) "
+                f"(obstacle_count()) but its layout holds {len(packed)}: the robot observes "
+                "one row per obstacle, so the count must be the same in every episode "
+                "(override Scenario.obstacle_count, or set robot_sees_obstacles=False)")
+        rows = self._obstacle_rows[index]
+        rows[:] = 0.0
+        discs = packed.circles.shape[0]
+        rows[:discs, HUMAN_POSITION] = packed.circles[:, :2]
+        rows[:discs, HUMAN_RADIUS] = packed.circles[:, 2]
+        if packed.n_polylines:
+            self._polylines[index] = (packed.edges, discs + packed.edge_owner)
+        else:
+            self._polylines.pop(index, None)
+
+    def _current_obstacle_rows(self) -> np.ndarray:
+        """The obstacle rows [B, K, 7] for the robot's current position (internal buffer)."""
+        rows = self._obstacle_rows
+        for b, (edges, row) in self._polylines.items():
+            closest_boundary_points(self.robot.position[b], edges, row, rows[b])
+        return rows
+
+    def obstacle_observation(self, dtype=np.float64) -> np.ndarray:
+        """The K obstacle rows [B, K, 7] of the robot's observation (AGENT_FEATURES: a disc's
+        centre and radius, a polygon's or segment's boundary point closest to the robot
+        with radius 0; velocity, heading and omega 0), a new array; K = 0 when the robot
+        does not see obstacles."""
+        return self._current_obstacle_rows().astype(dtype, copy=True)
+
     def robot_observation(self, noisy: bool = True, dtype=np.float64
                           ) -> tuple[np.ndarray, np.ndarray]:
-        """(robot [B, 9] per ROBOT_FEATURES, humans [B, N, 7] per AGENT_FEATURES), new arrays.
+        """(robot [B, 9] per ROBOT_FEATURES, neighbours [B, N + K, 7] per AGENT_FEATURES: the
+        humans, then the K = ``n_obstacle_rows`` static obstacles), new arrays.
 
         With ``noisy`` the humans' positions and velocities relative to the robot carry the
-        configured Gaussian noise (see :mod:`socialzoo.envs.noise`).
+        configured Gaussian noise (see :mod:`socialzoo.envs.noise`); obstacle rows never do.
         """
         cfg = self.config
         s = self.state
-        b, n = self.batch_size, self.n_humans
+        b, n, k = self.batch_size, self.n_humans, self.n_obstacle_rows
         robot = np.empty((b, len(ROBOT_FEATURES)), dtype=dtype)
         robot_features(self.robot.position, self.robot.velocity, self.robot_goal,
                        self.robot.radius, float(cfg.robot_v_max), self.robot_heading, robot)
@@ -532,15 +596,17 @@ class SocialNavCore:
             position, velocity = noisy_relative(self.noise_rngs, self.robot.position,
                                                 self.robot.velocity, position, velocity,
                                                 cfg.noise)
-        humans = np.empty((b, n, len(AGENT_FEATURES)), dtype=dtype)
+        humans = np.empty((b, n + k, AGENT_SIZE), dtype=dtype)
         agent_features(position, velocity, s.radius, s.heading, s.angular_velocity,
-                       humans.reshape(b, n * len(AGENT_FEATURES)))
+                       humans.reshape(b, (n + k) * AGENT_SIZE)[:, :n * AGENT_SIZE])
+        if k:
+            humans[:, n:] = self._current_obstacle_rows()
         return robot, humans
 
     def observations(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
         """Every agent's flat observation (:mod:`socialzoo.envs.observations`) in one kernel
-        call: (robot [B, 9 + 7N] with the configured noise, humans [B, N, 16 + 7(N-1)]),
-        new arrays."""
+        call: (robot [B, 9 + 7(N + K)] with the configured noise on the humans, humans
+        [B, N, 16 + 7(N-1)]), new arrays."""
         cfg = self.config
         s, r = self.state, self.robot
         position, velocity = s.position, s.velocity
@@ -551,7 +617,8 @@ class SocialNavCore:
         humans = np.empty(self._obs_shapes[1], dtype=dtype)
         observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
                 self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
-                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity, robot, humans)
+                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity,
+                self._current_obstacle_rows(), robot, humans)
         return robot, humans
 
     def human_observation(self, dtype=np.float64
@@ -610,16 +677,3 @@ def _segment_segment_distance(a: np.ndarray, b: np.ndarray, edges: np.ndarray) -
 
     crosses = (side(a, b, c) * side(a, b, d) < 0) & (side(c, d, a) * side(c, d, b) < 0)
     return np.where(crosses, 0.0, dist)
-
-
-def check_layouts(config: EnvConfig, seeds: Iterable[int], what: str = "episode") -> None:
-    """Place the crowd of every episode seed in ``seeds`` as :meth:`SocialNavCore.reset`
-    would; ValueError naming the first seed whose crowd does not fit (so that runs fail
-    before any work, not at the episode that meets it)."""
-    scenario = make_scenario(config.scenario, **config.scenario_params)
-    for seed in seeds:
-        try:
-            scenario.sample(config.n_humans, np.random.default_rng(seed),
-                            randomize_attributes=config.randomize_attributes)
-        except ValueError as exc:
-            raise ValueError(f"{what} seed {seed}: {exc}") from None

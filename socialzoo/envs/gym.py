@@ -2,12 +2,12 @@
 
 ``gymnasium.make("socialzoo/SocialNav-v0", scenario="pt", n_humans=10)`` (registered when
 ``socialzoo`` is imported). The observation is the robot's flat vector, as in the
-ParallelEnv: its 9 own features then 7 per human (:mod:`socialzoo.envs.observations`;
-``observation_frame="goal"`` gives it in the robot's goal frame,
-:mod:`socialzoo.envs.frames`); the action is the robot's; ``info`` carries the same keys
-as the ParallelEnv's ``infos["robot"]``, the study's metrics under ``info["socialzoo"]`` at
-the end of an episode (so Gymnasium's ``RecordEpisodeStatistics`` and SB3's ``Monitor``,
-which own ``info["episode"]``, work on top).
+ParallelEnv: its 9 own features then 7 per human and per static obstacle it sees
+(:mod:`socialzoo.envs.observations`; ``observation_frame="goal"`` gives it in the robot's
+goal frame, :mod:`socialzoo.envs.frames`); the action is the robot's; ``info`` carries the
+same keys as the ParallelEnv's ``infos["robot"]``, the study's metrics under
+``info["socialzoo"]`` at the end of an episode (so Gymnasium's ``RecordEpisodeStatistics``
+and SB3's ``Monitor``, which own ``info["episode"]``, work on top).
 
 The registered spec's ``max_episode_steps`` is the default time limit's 200 steps (the
 env also truncates itself at ``time_limit``); with another ``time_limit`` or

@@ -155,20 +155,49 @@ def human_features(position, velocity, goal, radius, v_max, heading, omega, robo
 
 
 @nb.njit(cache=True, error_model="numpy")
+def closest_boundary_points(point, edges, row, rows):
+    """Write into ``rows`` [K, 7] (columns px, py) the point closest to ``point`` [2] (m) of
+    every polygon or segment: ``edges`` [E, 4] are their edges (ax, ay, bx, by) and edge e
+    belongs to the obstacle of row ``row[e]``. Rows that own no edge are left alone."""
+    best = np.full(rows.shape[0], np.inf)
+    px, py = point[0], point[1]
+    for e in range(edges.shape[0]):
+        ax, ay = edges[e, 0], edges[e, 1]
+        dx, dy = edges[e, 2] - ax, edges[e, 3] - ay
+        length2 = dx * dx + dy * dy
+        t = ((px - ax) * dx + (py - ay) * dy) / length2 if length2 > 0.0 else 0.0
+        t = min(max(t, 0.0), 1.0)
+        cx, cy = ax + t * dx, ay + t * dy
+        d2 = (cx - px) * (cx - px) + (cy - py) * (cy - py)
+        k = row[e]
+        if d2 < best[k]:
+            best[k] = d2
+            rows[k, 0] = cx
+            rows[k, 1] = cy
+
+
+@nb.njit(cache=True, error_model="numpy")
 def observe(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading, robot_visible,
             seen_pos, seen_vel, position, velocity, goal, radius, human_v_max, heading, omega,
-            robot_out, humans_out):
+            obstacle_rows, robot_out, humans_out):
     """Every agent's flat observation in one call (the ParallelEnv's layout), by the same
     kernels as the structured observations, on the blocks of the flat arrays.
 
-    ``robot_out`` [B, 9 + 7N]: ROBOT_FEATURES, then AGENT_FEATURES of each human as the
-    robot sees them (``seen_pos``/``seen_vel``, noisy or not). ``humans_out``
-    [B, N, 16 + 7(N-1)]: per human HUMAN_SELF_FEATURES, HUMAN_ROBOT_FEATURES, then
-    AGENT_FEATURES of every other human in index order (true states).
+    ``robot_out`` [B, 9 + 7(N + K)]: ROBOT_FEATURES, then AGENT_FEATURES of each human as
+    the robot sees them (``seen_pos``/``seen_vel``, noisy or not), then the K rows of
+    ``obstacle_rows`` [B, K, 7]. ``humans_out`` [B, N, 16 + 7(N-1)]: per human
+    HUMAN_SELF_FEATURES, HUMAN_ROBOT_FEATURES, then AGENT_FEATURES of every other human in
+    index order (true states).
     """
+    n = position.shape[1]
+    start = ROBOT_SIZE + AGENT_SIZE * n
     robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading,
                    robot_out[:, :ROBOT_SIZE])
-    agent_features(seen_pos, seen_vel, radius, heading, omega, robot_out[:, ROBOT_SIZE:])
+    agent_features(seen_pos, seen_vel, radius, heading, omega, robot_out[:, ROBOT_SIZE:start])
+    for b in range(obstacle_rows.shape[0]):
+        for k in range(obstacle_rows.shape[1]):
+            for f in range(AGENT_SIZE):
+                robot_out[b, start + AGENT_SIZE * k + f] = obstacle_rows[b, k, f]
     human_features(position, velocity, goal, radius, human_v_max, heading, omega, robot_pos,
                    robot_vel, robot_radius, robot_visible, humans_out[:, :, :SELF_SIZE],
                    humans_out[:, :, SELF_SIZE:OTHERS_START], humans_out[:, :, OTHERS_START:])

@@ -11,11 +11,12 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
   to hand those humans to an external or learned policy. ``external_humans=[...]`` makes
   the env *require* actions for the named humans. An action equal to the scripted intent
   (:class:`socialzoo.policies.ScriptedHuman`) is tracked exactly as the scripted crowd.
-* Observations are flat vectors (float32 by default): the robot's ``[9 + 7N]`` (its own
-  features, then each human as it sees them), a human's ``[16 + 7(N-1)]`` (its own
-  features, the robot's, then every other human's);
-  ``socialzoo.envs.split_robot_observation`` / ``split_human_observation`` give the
-  structured views. The layout is in :mod:`socialzoo.envs.observations`.
+* Observations are flat vectors (float32 by default): the robot's ``[9 + 7(N + K)]`` (its
+  own features, each human as it sees them, then the K = ``n_obstacle_rows`` static
+  obstacles it sees), a human's ``[16 + 7(N-1)]`` (its own features, the robot's, then
+  every other human's); ``socialzoo.envs.split_robot_observation`` /
+  ``split_human_observation`` give the structured views. The layout is in
+  :mod:`socialzoo.envs.observations`.
 * An episode ends for all agents at once (robot collision, goal, or time limit); humans
   never end on their own. Rewards: the robot's per :mod:`socialzoo.envs.reward`; humans get
   0 unless externally driven (progress to their goal, -0.25 per overlap).

@@ -20,8 +20,10 @@ def _box(shape: tuple[int, ...], dtype: np.dtype) -> spaces.Box:
 
 
 def robot_observation_space(cfg: EnvConfig) -> spaces.Box:
-    """The robot's flat observation ``[9 + 7N]`` (:mod:`socialzoo.envs.observations`)."""
-    return _box((robot_observation_size(cfg.n_humans),), np.dtype(cfg.obs_dtype))
+    """The robot's flat observation ``[9 + 7(N + K)]``, K = ``cfg.n_obstacle_rows``
+    (:mod:`socialzoo.envs.observations`)."""
+    return _box((robot_observation_size(cfg.n_humans, cfg.n_obstacle_rows),),
+                np.dtype(cfg.obs_dtype))
 
 
 def human_observation_space(cfg: EnvConfig) -> spaces.Box:

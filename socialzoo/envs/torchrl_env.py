@@ -7,7 +7,9 @@ ParallelEnv reset with ``seed + b`` (its first episode) and then auto-reset from
 random stream, so the transitions equal those of B separate envs.
 
 Keys (float32 observations, as laid out in :mod:`socialzoo.envs.core`):
-``"robot"`` [B, 9], ``"humans"`` [B, N, 7], ``"action"`` [B, 2] (or [B] int64 for the
+``"robot"`` [B, 9], ``"humans"`` [B, N + K, 7] (the humans, then the K =
+``n_obstacle_rows`` static obstacles the robot sees, :mod:`socialzoo.envs.observations`),
+``"action"`` [B, 2] (or [B] int64 for the
 discrete action set), ``"reward"`` [B, 1], ``"done"``/``"terminated"``/``"truncated"``
 [B, 1], plus ``"min_distance"`` [B, 1] (closest surface distance over the step's substeps,
 m) and ``"outcome"`` [B, 1] (0 running, 1 success, 2 collision, 3 timeout).
@@ -40,7 +42,8 @@ class SocialNavBatchEnv(EnvBase):
         b, n = batch_size, config.n_humans
         self.observation_spec = Composite(
             robot=Unbounded(shape=(b, len(ROBOT_FEATURES)), dtype=torch.float32),
-            humans=Unbounded(shape=(b, n, len(AGENT_FEATURES)), dtype=torch.float32),
+            humans=Unbounded(shape=(b, n + self.core.n_obstacle_rows, len(AGENT_FEATURES)),
+                             dtype=torch.float32),
             min_distance=Unbounded(shape=(b, 1), dtype=torch.float32),
             outcome=Unbounded(shape=(b, 1), dtype=torch.int64),
             shape=(b,),
@@ -61,6 +64,12 @@ class SocialNavBatchEnv(EnvBase):
         )
         self._pending_seeds: list[int | None] = [None] * b
         self._set_seed(seed)
+
+    @property
+    def n_obstacle_rows(self) -> int:
+        """K, the static obstacle rows after the humans in the robot's observation
+        (``split_robot_observation(obs, n_obstacles=env.n_obstacle_rows)``)."""
+        return self.core.n_obstacle_rows
 
     def _set_seed(self, seed: int | None) -> None:
         base = 0 if seed is None else int(seed)

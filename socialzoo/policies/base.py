@@ -1,9 +1,12 @@
 """The one interface every robot policy implements, and the registry ``evaluate.py`` uses.
 
 A robot policy maps the robot's observation (the ``"robot"`` entry of the ParallelEnv's
-observations: the flat vector [9 + 7N], or its structured view ``{"robot": [9], "humans":
-[N, 7]}``, see :mod:`socialzoo.envs.observations`) to an action, and is told when a new
-episode starts::
+observations: the flat vector [9 + 7(N + K)], or its structured view ``{"robot": [9],
+"neighbours": [N + K, 7]}`` / ``{"robot": [9], "humans": [N, 7]}``, see
+:mod:`socialzoo.envs.observations`) to an action, and is told when a new episode starts.
+Its *neighbours* are the N humans followed by the K static obstacles the robot sees
+(``config.n_obstacle_rows``; rows with velocity 0): the policies treat them alike, the way
+the reference software presented static obstacles to its networks, as static humans::
 
     policy = make_policy("ssp")
     policy.reset(env.config)
@@ -90,17 +93,18 @@ class RobotPolicy(ABC):
 
     @abstractmethod
     def act(self, observation: RobotObservation) -> np.ndarray:
-        """The robot's action for its observation: the flat vector [9 + 7N] or
-        ``{"robot": [9], "humans": [N, 7]}`` (read it with :func:`robot_parts`)."""
+        """The robot's action for its observation: the flat vector [9 + 7(N + K)] or its
+        structured view (read it with :func:`robot_parts`)."""
 
     def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
-        """Actions [B, ...] for B observations ``robot`` [B, 9], ``humans`` [B, N, 7].
+        """Actions [B, ...] for B observations ``robot`` [B, 9] and neighbours ``humans``
+        [B, N + K, 7] (the humans, then the obstacle rows; ``core.robot_observation()``).
 
         ``core`` is the batched env's :class:`~socialzoo.envs.core.SocialNavCore` (slot b
         is observation b), for policies that read the simulator; the default calls
         :meth:`act` once per slot, policies with a batched form override it.
         """
-        return np.stack([np.asarray(self.act({"robot": robot[k], "humans": humans[k]}))
+        return np.stack([np.asarray(self.act({"robot": robot[k], "neighbours": humans[k]}))
                          for k in range(robot.shape[0])])
 
 
@@ -114,7 +118,8 @@ def goal_velocity(robot: np.ndarray) -> np.ndarray:
 
 
 def surface_distances(observation: RobotObservation) -> np.ndarray:
-    """[N] surface distances (m) from the robot to each observed human."""
+    """[N + K] surface distances (m) from the robot to each of its neighbours (the humans,
+    then the obstacle rows: a disc's edge, a wall's closest point)."""
     robot, humans = (part.astype(np.float64) for part in robot_parts(observation))
     offset = humans[:, HUMAN_POSITION] - robot[ROBOT_POSITION]
     return np.hypot(offset[:, 0], offset[:, 1]) - humans[:, HUMAN_RADIUS] - robot[ROBOT_RADIUS]

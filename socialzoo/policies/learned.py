@@ -10,6 +10,10 @@ observation, so by default the policy predicts it at constant velocity (CrowdNav
 choice). :meth:`LearnedValuePolicy.bind` hands it an env's
 :class:`~socialzoo.envs.core.SocialNavCore`, after which ``predictor="model"`` queries the
 crowd's motion model as the reference's test runs did.
+
+The static obstacles the robot sees are neighbours like the humans (rows after them,
+velocity 0): the value network takes them as static humans, the look-ahead keeps them
+still and its reward counts them like humans (:mod:`socialzoo.rl.lookahead`).
 """
 
 from __future__ import annotations
@@ -71,9 +75,9 @@ class LearnedValuePolicy(RobotPolicy):
         super().reset(config, seed)
         from socialzoo.rl.lookahead import HumanPredictor, LookaheadPlanner
 
-        if config.n_humans < 1:
-            raise ValueError(f"policy {self.name!r} scores robot-human pairs: it needs "
-                             "n_humans >= 1")
+        if config.n_humans + config.n_obstacle_rows < 1:
+            raise ValueError(f"policy {self.name!r} scores robot-neighbour pairs: it needs "
+                             "n_humans >= 1 or static obstacles the robot sees")
         if self.planner is None or self.planner.config != config:
             self.planner = LookaheadPlanner(self.network, config)
             self.predictor = HumanPredictor(config, self.predictor_name)
@@ -148,9 +152,15 @@ class SARLPolicy(LearnedValuePolicy):
 
     network_kind = "sarl"
 
-    def attention_weights(self, observation: RobotObservation) -> np.ndarray:
-        """The attention weights [N] of the humans in the current joint state."""
-        return self.network.attention_weights(self._joint(observation))[0].numpy()
+    def attention_weights(self, observation: RobotObservation,
+                          include_obstacles: bool = False) -> np.ndarray:
+        """The attention weights [N] of the humans in the current joint state; with
+        ``include_obstacles`` those of all N + K neighbours (the obstacle rows last; the
+        N + K weights sum to 1)."""
+        weights = self.network.attention_weights(self._joint(observation))[0].numpy()
+        if include_obstacles or not self.config.n_obstacle_rows:
+            return weights
+        return weights[:weights.shape[0] - self.config.n_obstacle_rows]
 
 
 @register_policy("lstm_rl_value")

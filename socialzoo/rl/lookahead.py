@@ -17,6 +17,12 @@ The humans' next state (``predictor``):
   visible robot is taken to keep its current velocity). It needs the simulator state, so
   it is available where the env's :class:`~socialzoo.envs.core.SocialNavCore` is.
 * ``"constant_velocity"`` (CrowdNav's): p + v Δt, v — from the observation alone.
+
+The static obstacles the robot sees (the K rows after the humans,
+:mod:`socialzoo.envs.observations`) are neighbours like the humans: both predictors keep
+them still (velocity 0), and the look-ahead reward counts them like humans (the closest
+approach to a disc's edge or a wall's nearest point is a collision below 0 and a
+discomfort below ``discomfort_dist``).
 """
 
 from __future__ import annotations
@@ -74,7 +80,16 @@ class HumanPredictor:
             if predictor == "model" else None
 
     def from_core(self, core: SocialNavCore) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted (position [B, N, 2], velocity [B, N, 2]) of the core's humans."""
+        """Predicted (position [B, N + K, 2], velocity [B, N + K, 2]) of the core's humans,
+        then of its K obstacle rows (which stay where they are, velocity 0)."""
+        position, velocity = self._humans_from_core(core)
+        if not core.n_obstacle_rows:
+            return position, velocity
+        rows = core.obstacle_observation()
+        return (np.concatenate([position, rows[..., _HP]], axis=1),
+                np.concatenate([velocity, np.zeros_like(rows[..., _HP])], axis=1))
+
+    def _humans_from_core(self, core: SocialNavCore) -> tuple[np.ndarray, np.ndarray]:
         s = core.state
         if self.predictor == "constant_velocity":
             return s.position + s.velocity * self.config.robot_step, s.velocity.copy()
@@ -100,7 +115,8 @@ class HumanPredictor:
         return state.position, state.velocity
 
     def from_observation(self, humans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Constant-velocity prediction from observed humans [..., N, 7]."""
+        """Constant-velocity prediction from observed neighbours [..., N + K, 7] (the
+        obstacle rows, velocity 0, stay still)."""
         humans = np.asarray(humans, dtype=np.float64)
         velocity = humans[..., _HV]
         return humans[..., _HP] + velocity * self.config.robot_step, velocity.copy()
@@ -130,7 +146,8 @@ class LookaheadPlanner:
     def rewards(self, robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
         """R(s, a) [B, A] of the look-ahead reward for every action.
 
-        robot [B, 9] and humans [B, N, 7] are observations (float64). The time limit is
+        robot [B, 9] and humans [B, N + K, 7] (the neighbours: humans, then obstacle
+        rows) are observations (float64). The time limit is
         not applied (it ends the episode whatever the action). One compiled pass gives
         exactly what :meth:`rewards_reference` (the env's reward functions) gives.
         """
@@ -276,7 +293,7 @@ class LookaheadActor(TensorDictModuleBase):
         self.rng = rng
 
     def select(self, robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
-        """Action indices [B] for observations robot [B, 9], humans [B, N, 7]."""
+        """Action indices [B] for observations robot [B, 9], neighbours [B, N + K, 7]."""
         b = robot.shape[0]
         explore = [self.rng.random() < self.epsilon for _ in range(b)]
         actions = np.zeros(b, dtype=np.int64)

@@ -257,6 +257,13 @@ class Scenario(ABC):
         alone. Lets a batched caller skip episodes where nothing can happen (-inf: never)."""
         return np.where(layout.static, -np.inf, layout.radius)
 
+    def obstacle_count(self) -> int:
+        """How many static obstacles every layout of this scenario holds (0: none).
+
+        The robot observes each obstacle as one neighbour row, so the count must be the
+        same in every episode; a scenario with obstacles overrides this."""
+        return 0
+
     def check_capacity(self, n_humans: int, radius: np.ndarray) -> None:
         """Raise ValueError early when ``n_humans`` humans of ``radius`` [N] (m) cannot fit.
 

@@ -55,6 +55,10 @@ class CircularCrossingStaticObstacles(CircularCrossing):
             if not getattr(self, attr) >= 0:
                 raise ValueError(f"{attr} must be >= 0, got {getattr(self, attr)!r}")
 
+    def obstacle_count(self) -> int:
+        """The ``n_obstacles`` discs of every layout."""
+        return self.n_obstacles
+
     def _sample_discs(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Centres [M, 2] (m) and radii [M] (m) of the static discs."""
         k = self.n_obstacles
