@@ -1,6 +1,7 @@
-"""Every run behind docs/realism.md: leave-one-scene-out calibrations, the all-scene fits
-shipped as conf/human_model/<model>_ethucy.yaml, and the evaluations (defaults, baselines,
-everyone simulated, the all-scene fits).
+"""Every run behind docs/realism.md: leave-one-scene-out calibrations (each scoring its
+left-out scene with the defaults and the fit), the all-scene fits shipped as
+conf/human_model/<model>_ethucy.yaml, the baselines and, with ``--scene-mode``, the models
+with everyone simulated.
 
     python benchmarks/realism_runs.py --data ../shared/data/ethucy --out /tmp/realism
     python -m socialzoo.realism report --results /tmp/realism --out docs/realism.md
@@ -26,9 +27,11 @@ BASELINES = ("constant_velocity", "straight_line", "replay")
 BUDGETS = {"sfm": 55, "hsfm": 65, "orca": 45}
 
 
-def commands(data: str, out: Path, windows_per_scene: int, seed: int
-             ) -> list[tuple[Path, list[str]]]:
-    """(output file, command) of every run, the calibrations first."""
+def commands(data: str, out: Path, windows_per_scene: int, seed: int,
+             scene_mode: bool = False) -> list[tuple[Path, list[str]]]:
+    """(output file, command) of every run, the calibrations first. The models' default
+    scores are the fits' test-scene evaluations (each fold scores its left-out scene with
+    the defaults and with the fit)."""
     cli = [sys.executable, "-m", "socialzoo.realism"]
     runs = []
     for model in MODELS:
@@ -42,18 +45,15 @@ def commands(data: str, out: Path, windows_per_scene: int, seed: int
             if scene == "none":
                 cmd += ["--config", str(out / f"{model}_ethucy.yaml")]
             runs.append((target, cmd))
-    for model in MODELS + BASELINES:
+    for model in BASELINES:
         target = out / f"eval_{model}.json"
         runs.append((target, cli + ["evaluate", "--data", data, "--model", model,
                                     "--out", str(target)]))
-    for model in MODELS:
-        target = out / f"scene_{model}.json"
-        runs.append((target, cli + ["evaluate", "--data", data, "--model", model, "--mode",
-                                    "scene", "--out", str(target)]))
-    for model in MODELS:
-        target = out / f"eval_{model}_ethucy.json"
-        runs.append((target, cli + ["evaluate", "--data", data, "--model", model, "--params",
-                                    str(out / f"fit_{model}_all.json"), "--out", str(target)]))
+    if scene_mode:
+        for model in MODELS:
+            target = out / f"scene_{model}.json"
+            runs.append((target, cli + ["evaluate", "--data", data, "--model", model,
+                                        "--mode", "scene", "--out", str(target)]))
     return runs
 
 
@@ -64,10 +64,13 @@ def main() -> int:
     parser.add_argument("--windows-per-scene", type=int, default=120)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--scene-mode", action="store_true",
+                        help="also evaluate the models with everyone simulated")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(t, c) for t, c in commands(args.data, out, args.windows_per_scene, args.seed)
+    todo = [(t, c) for t, c in commands(args.data, out, args.windows_per_scene, args.seed,
+                                         args.scene_mode)
             if not t.exists()]
     fits = [r for r in todo if r[0].name.startswith("fit_")]
     rest = [r for r in todo if not r[0].name.startswith("fit_")]
@@ -81,7 +84,7 @@ def main() -> int:
 
     with ThreadPoolExecutor(max(1, args.jobs)) as pool:
         codes = list(pool.map(run, fits))
-        codes += list(pool.map(run, rest))  # the calibrated evaluations need the fits
+        codes += list(pool.map(run, rest))
     return int(any(codes))
 
 

@@ -40,17 +40,23 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values))
 
 
-def loso_scenes(results: Path, model: str) -> dict[str, dict]:
-    """Test-scene figures of the leave-one-scene-out fits: scene -> summarize() dict."""
-    return {s: _need(results, f"fit_{model}_{s}")["test"]["calibrated"]["scenes"][s]
+def loso_scenes(results: Path, model: str, which: str = "calibrated") -> dict[str, dict]:
+    """Test-scene figures of the leave-one-scene-out fits, scored with the fit
+    (``which="calibrated"``) or the defaults ("default"): scene -> summarize() dict."""
+    return {s: _need(results, f"fit_{model}_{s}")["test"][which]["scenes"][s]
             for s in TEST_SCENES}
+
+
+def loso_runs(results: Path, model: str, which: str) -> list[dict]:
+    """The five test-scene evaluations (defaults or fits) of a model."""
+    return [_need(results, f"fit_{model}_{s}")["test"][which] for s in TEST_SCENES]
 
 
 def table_rows(results: Path) -> list[tuple[str, dict[str, dict]]]:
     """(row label, scene -> figures) of every row of the main table."""
     rows = [(label, _need(results, f"eval_{name}")["scenes"]) for name, label in BASELINE_ROWS]
     for model in MODELS:
-        rows.append((f"{model.upper()}, defaults", _need(results, f"eval_{model}")["scenes"]))
+        rows.append((f"{model.upper()}, defaults", loso_scenes(results, model, "default")))
         rows.append((f"{model.upper()}, calibrated (left-out scene)",
                      loso_scenes(results, model)))
     return rows
@@ -104,7 +110,7 @@ def parameter_tables(results: Path) -> tuple[list[str], list[str]]:
     folds = TEST_SCENES + ("all",)
     for model in MODELS:
         fits = {f: _need(results, f"fit_{model}_{f}") for f in folds}
-        defaults = _need(results, f"eval_{model}")["params"]
+        defaults = fits[TEST_SCENES[0]]["test"]["default"]["params"]
         lines += [f"**{model.upper()}**", "",
                   "| parameter | default | range | " + " | ".join(
                       _fold(f) + (" (shipped)" if f == "all" else "") for f in folds)
@@ -135,10 +141,14 @@ def timing_table(results: Path) -> list[str]:
         lines.append(f"| evaluate {label}, all scenes | {windows} | {_fmt(e['seconds'], 1)} | "
                      f"{_fmt(e.get('cpu_seconds', float('nan')), 1)} |")
     for model in MODELS:
-        e = _need(results, f"eval_{model}")
-        windows = sum(s["windows"] for s in e["scenes"].values())
-        lines.append(f"| evaluate {model.upper()}, all scenes | {windows} | "
-                     f"{_fmt(e['seconds'], 0)} | {_fmt(e.get('cpu_seconds', float('nan')), 0)} |")
+        for which in ("default", "calibrated"):
+            runs = loso_runs(results, model, which)
+            windows = sum(sum(s["windows"] for s in r["scenes"].values()) for r in runs)
+            wall = sum(r["seconds"] for r in runs)
+            cpu = sum(r.get("cpu_seconds", float("nan")) for r in runs)
+            label = "defaults" if which == "default" else "fits"
+            lines.append(f"| evaluate {model.upper()} ({label}), the five test scenes | "
+                         f"{windows} | {_fmt(wall, 0)} | {_fmt(cpu, 0)} |")
     for model in MODELS:
         for f in TEST_SCENES + ("all",):
             fit = _need(results, f"fit_{model}_{f}")
@@ -155,17 +165,18 @@ def speed_figure(results: Path, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    bins = np.asarray(_need(results, "eval_sfm")["protocol"]["speed_bins"])
+    bins = np.asarray(_need(results, "eval_straight_line")["protocol"]["speed_bins"])
     centres = 0.5 * (bins[1:] + bins[:-1])
     fig, axes = plt.subplots(1, len(MODELS), figsize=(4.2 * len(MODELS), 3.2), sharey=True)
     for ax, model in zip(axes, MODELS, strict=True):
-        default = _need(results, f"eval_{model}")["overall"]
-        real = np.asarray(default["speed_hist_real"], float)
-        calibrated = np.sum([s["speed_hist"] for s in loso_scenes(results, model).values()],
-                            axis=0).astype(float)
-        for hist, label, style in ((real, "real", "k-"), (np.asarray(default["speed_hist"],
-                                   float), "defaults", "C0--"), (calibrated, "calibrated",
-                                   "C3-")):
+        def pooled(which: str, key: str, m: str = model) -> np.ndarray:
+            scenes = loso_scenes(results, m, which).values()
+            return np.sum([s[key] for s in scenes], axis=0).astype(float)
+
+        for hist, label, style in ((pooled("default", "speed_hist_real"), "real", "k-"),
+                                   (pooled("default", "speed_hist"), "defaults", "C0--"),
+                                   (pooled("calibrated", "speed_hist"), "calibrated",
+                                    "C3-")):
             ax.plot(centres, hist / hist.sum() / (bins[1] - bins[0]), style, label=label)
         ax.set_title(model.upper())
         ax.set_xlabel("speed per 0.4 s frame (m/s)")
@@ -239,12 +250,13 @@ def write_report(results: Path, out: Path, data: str | None = None) -> None:
     line_ade = ade["straight line to the goal"]
     cv_ade = ade["constant velocity"]
     w1 = {m: _overall(loso_scenes(results, m), "speed_w1") for m in MODELS}
-    w1_default = {m: _overall(_need(results, f"eval_{m}")["scenes"], "speed_w1") for m in MODELS}
+    w1_default = {m: _overall(loso_scenes(results, m, "default"), "speed_w1") for m in MODELS}
     replay = _need(results, "eval_replay")["overall"]
     scene_mode = {m: _load(results, f"scene_{m}") for m in MODELS}
     rel = {m: 100.0 * (models_default[m] - models_cal[m]) / models_default[m] for m in MODELS}
     fit_all = {m: _need(results, f"fit_{m}_all") for m in MODELS}
-    e_sfm = _need(results, "eval_sfm")
+    defaults = {m: loso_runs(results, m, "default")[0]["params"] for m in MODELS}
+    e_all = _need(results, "eval_straight_line")
 
     md: list[str] = []
     md += ["# How human is each crowd? ORCA, SFM and HSFM against real pedestrians", "",
@@ -273,7 +285,7 @@ def write_report(results: Path, out: Path, data: str | None = None) -> None:
            "## Protocol", "",
            f"* **Windows**: every run of 8 observed + 12 predicted frames (3.2 s / 4.8 s, the "
            f"field's convention) of every pedestrian, at every start frame: "
-           f"{sum(s['windows'] for s in e_sfm['scenes'].values())} windows over all files.",
+           f"{sum(s['windows'] for s in e_all['scenes'].values())} windows over all files.",
            "* **Start and goal**: the agent starts from its state at the last observed frame "
            "(position, finite-difference velocity, heading = velocity angle); its preferred "
            "speed v0 is its mean observed speed; its goal is its real position at the "
@@ -338,17 +350,39 @@ def write_report(results: Path, out: Path, data: str | None = None) -> None:
                                       for m in MODELS) + ".",
            "* **How far the defaults are**: the all-scene fits are " + "; ".join(
                f"{m.upper()} " + ", ".join(
-                   f"{k} {_sig(v)} (default {_sig(float(e['params'][k]))})"
+                   f"{k} {_sig(v)} (default {_sig(float(defaults[m][k]))})"
                    for k, v in fit_all[m]["params"].items())
-               for m, e in ((m, _need(results, f"eval_{m}")) for m in MODELS)) + "."]
+               for m in MODELS) + "."]
     if at_bound:
-        md += ["* **At a search bound** (⊣ in the tables below): " + ", ".join(at_bound)
-               + ". There the data pull beyond the range searched (its limits keep the "
-               "explicit 0.01 s integration stable and the forces physical), so the value is "
-               "the range's edge rather than an interior optimum."]
-    md += ["* For the study: a robot trained among the default crowds trains among "
-           "pedestrians that are measurably less human-like than the calibrated sets; "
-           "`human_model=<model>_ethucy` trains and tests against the fitted ones.", "",
+        counts: dict[str, int] = {}
+        for entry in at_bound:
+            key = entry.split(" (")[0]
+            counts[key] = counts.get(key, 0) + 1
+        n_fits = len(TEST_SCENES) + 1
+        md += ["* **At a search bound** (⊣ in the tables below): " + ", ".join(
+            f"{k} in {v} of {n_fits} fits" for k, v in counts.items()) + ". There the data "
+            "pull beyond the range searched (its limits keep the explicit 0.01 s "
+            "integration stable and the forces physical), so the value is the range's edge "
+            "rather than an interior optimum."]
+    real_coll = _overall(rows[0][1], "collision_rate_real")
+    coll = {m: _overall(loso_scenes(results, m, "default"), "collision_rate") for m in MODELS}
+    md += [f"* **Personal space**: the real pedestrians come within 2 r = {2 * RADIUS} m "
+           f"of a neighbour in {100 * real_coll:.0f} % of the windows (mean over the test "
+           "scenes); the default models in " + ", ".join(
+               f"{100 * coll[m]:.0f} % ({m.upper()})" for m in MODELS) + "."
+           + (f" The study's {RADIUS} m bodies are wider than the spacing people keep in "
+              "these scenes, and the models' repulsion keeps them apart where people walk "
+              "closer (side by side in groups, in dense flows)."
+              if real_coll > max(coll.values()) else "")]
+    better = [m for m in MODELS if models_cal[m] < models_default[m]]
+    md += ["* **For the study**: " + (
+        "every model's calibrated set predicts the left-out real pedestrians better than "
+        "its defaults" if len(better) == len(MODELS) else
+        ("calibration improves " + ", ".join(m.upper() for m in better) if better else
+         "calibration improves no model") + " on the left-out scenes")
+        + "; `human_model=<model>_ethucy` trains and tests a robot against the fitted "
+        "crowds, so the study's comparison can be repeated with crowds closer to people.",
+        "",
            "## Calibration", "",
            "Derivative-free: scipy's bounded Nelder-Mead on the parameters mapped to [0, 1] "
            "(log scale where a range spans decades), from the defaults, a fixed budget of "
