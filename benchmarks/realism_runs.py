@@ -27,6 +27,11 @@ BASELINES = ("constant_velocity", "straight_line", "replay")
 BUDGETS = {"sfm": 55, "hsfm": 65, "orca": 45}
 
 
+#: Parameters the realism runs hold fixed: ORCA walks at the agent's own preferred speed
+#: v0, as the force models do (the spec default, "unit", caps it at 1 m/s).
+FIXED = {"sfm": (), "hsfm": (), "orca": ("pref_speed=v_max",)}
+
+
 def commands(data: str, out: Path, windows_per_scene: int, seed: int,
              scene_mode: bool = False) -> list[tuple[Path, list[str]]]:
     """(output file, command) of every run, the calibrations first. The models' default
@@ -42,6 +47,8 @@ def commands(data: str, out: Path, windows_per_scene: int, seed: int,
                          "--budget", str(BUDGETS[model]),
                          "--windows-per-scene", str(windows_per_scene), "--seed", str(seed),
                          "--out", str(target)]
+            if FIXED[model]:
+                cmd += ["--set", *FIXED[model]]
             if scene == "none":
                 cmd += ["--config", str(out / f"{model}_ethucy.yaml")]
             runs.append((target, cmd))
@@ -53,7 +60,8 @@ def commands(data: str, out: Path, windows_per_scene: int, seed: int,
         for model in MODELS:
             target = out / f"scene_{model}.json"
             runs.append((target, cli + ["evaluate", "--data", data, "--model", model,
-                                        "--mode", "scene", "--out", str(target)]))
+                                        "--mode", "scene", "--set", *FIXED[model],
+                                        "--out", str(target)]))
     return runs
 
 

@@ -46,6 +46,7 @@ def load_params(spec: str | None, overrides: Sequence[str] = ()) -> dict[str, ob
             loaded = json.loads(path.read_text())
         if not isinstance(loaded, Mapping) or not isinstance(loaded.get("params"), Mapping):
             raise ValueError(f"{path}: expected a mapping with 'params'")
+        params.update(loaded.get("fixed") or {})  # a calibration's fixed parameters
         params.update(loaded["params"])
     for item in overrides:
         name, sep, value = item.partition("=")
@@ -84,7 +85,8 @@ def write_human_model(path: str | Path, model: str, params: Mapping[str, float],
     """A Hydra human-model config (``name`` + ``params``) as conf/human_model/*.yaml."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    body = ", ".join(f"{k}: {float(v)!r}" for k, v in params.items())
+    body = ", ".join(f"{k}: {v if isinstance(v, str) else repr(float(v))}"
+                     for k, v in params.items())
     path.write_text(f"# {note}\nname: {model}\nparams: {{{body}}}\n")
 
 
@@ -116,6 +118,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ca.add_argument("--windows-per-scene", type=int, default=150)
     ca.add_argument("--seed", type=int, default=0)
     ca.add_argument("--fit", help="comma-separated parameters to fit (default: all)")
+    ca.add_argument("--set", nargs="*", default=(), metavar="NAME=VALUE",
+                    help="other parameters, held fixed (the defaults' too)")
     ca.add_argument("--out", required=True, help="the fit (and test scores) as JSON")
     ca.add_argument("--config", help="also write the fit as a Hydra human-model YAML")
     rp = sub.add_parser("report", help="write docs/realism.md from result JSON files")
@@ -140,22 +144,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         if test is not None and test not in scenes:
             parser.error(f"--test-scene {test} is not among --scenes {args.scenes}")
         train = {s: r for s, r in scenes.items() if s != test}
+        fixed = load_params(None, args.set)
         fit = calibrate(args.model, train, args.budget, args.windows_per_scene, args.seed,
-                        _scene_list(args.fit))
+                        _scene_list(args.fit), fixed=fixed)
         fit["test_scene"] = test
         print(f"{args.model}: fitted {fit['params']} on {fit['train_scenes']} "
               f"(train ADE {fit['objective_start']:.3f} -> {fit['objective']:.3f} m, "
               f"{fit['evaluations']} evaluations, {fit['seconds']:.0f} s)")
         if test is not None:
             held_out = {test: scenes[test]}
-            fit["test"] = {"default": evaluate(args.model, held_out),
-                           "calibrated": evaluate(args.model, held_out, fit["params"])}
+            fit["test"] = {"default": evaluate(args.model, held_out, fixed),
+                           "calibrated": evaluate(args.model, held_out,
+                                                  {**fixed, **fit["params"]})}
             for key in ("default", "calibrated"):
                 print(key, format_table(fit["test"][key]))
         write_json(args.out, fit)
         if args.config:
             where = "every scene" if test is None else f"every scene but {test}"
-            write_human_model(args.config, args.model, fit["params"],
+            write_human_model(args.config, args.model, {**fixed, **fit["params"]},
                               f"Human motion model {args.model!r} calibrated on real "
                               f"pedestrians (ETH/UCY, {where}) by socialzoo.realism; see "
                               f"docs/realism.md. Other params: the spec defaults.")
