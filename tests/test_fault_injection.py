@@ -227,6 +227,27 @@ def test_train_refuses_to_overwrite_and_to_resume_another_setting(tmp_path):
     assert read_identity(tmp_path).extent == {"episodes": 2, "final_eval_episodes": 1}
 
 
+def test_a_training_run_from_before_identity_records_resumes(tmp_path):
+    config = {"seed": 3, "train": {"lr": 0.001, "episodes": 1}, "study_commit": "d68e6aa"}
+    Trainer(_train_settings(), tmp_path, config=config, progress=False,
+            tensorboard=False).run(config_yaml=OmegaConf.to_yaml(config))
+    (tmp_path / "identity.json").unlink()  # what an earlier commit left: no record, and
+    for name in ("last.pt", "best.pt", "il.pt"):  # checkpoints without one
+        path = tmp_path / "checkpoints" / name
+        data = torch.load(path, weights_only=True)
+        del data["identity"]
+        torch.save(data, path)
+    other = {**config, "seed": 4}
+    with pytest.raises(RunMismatch, match="seed: stored 3.0, requested 4.0"):
+        Trainer(_train_settings(episodes=2), tmp_path, config=other, progress=False,
+                tensorboard=False).run(resume=True)
+    assert not (tmp_path / "identity.json").exists()
+    later = {**config, "train": {"lr": 0.001, "episodes": 2}, "study_commit": "e777d2d"}
+    done = Trainer(_train_settings(episodes=2), tmp_path, config=later, progress=False,
+                   tensorboard=False).run(resume=True)
+    assert done["episodes"] == 2 and read_identity(tmp_path) is not None
+
+
 def test_learned_crowd_refuses_other_options_and_keeps_no_stale_best(tmp_path):
     from socialzoo.rl.human_trainer import HumanTrainer, HumanTrainSettings
 

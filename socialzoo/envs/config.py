@@ -172,8 +172,10 @@ class EnvConfig:
             learned = (learned,)
         object.__setattr__(self, "learned_humans", tuple(learned))
         object.__setattr__(self, "human_reward", _human_reward(self.human_reward))
-        if not isinstance(self.robot, bool):
-            raise ValueError(f"robot must be True or False, got {self.robot!r}")
+        for option in dataclasses.fields(self):  # every boolean option: true / false only
+            if option.type in ("bool", bool):
+                object.__setattr__(self, option.name,
+                                   strict_bool(option.name, getattr(self, option.name)))
         if not self.robot:
             object.__setattr__(self, "robot_visible", False)
         if not isinstance(self.robot_sees_obstacles, bool):
@@ -304,6 +306,18 @@ class EnvConfig:
             raise UnknownOptionError(f"unknown env option(s) {unknown}; valid options: "
                                      f"{sorted(known)} ({python})")
         return cls(**kwargs)
+
+
+def strict_bool(name: str, value: object) -> bool:
+    """``value`` as a bool: True / False, or the strings "true" / "false" (any case);
+    ValueError naming ``name`` for anything else ("no", "off", 0, 1, ...)."""
+    if isinstance(value, bool):
+        return value
+    if getattr(value, "dtype", None) == bool and getattr(value, "shape", None) == ():
+        return bool(value)  # a numpy bool
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return value.lower() == "true"
+    raise ValueError(f"{name} must be true or false, got {value!r}")
 
 
 def _crowd_models(spec: object, n: int) -> str | tuple[str, ...]:

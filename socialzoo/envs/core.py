@@ -23,6 +23,8 @@ per static obstacle, ``n_obstacle_rows`` = K of them (see
 
 from __future__ import annotations
 
+import numbers
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -192,7 +194,11 @@ class SocialNavCore:
     # -- episodes ---------------------------------------------------------------------------
 
     def reset(self, index: int, seed: int | None = None) -> Layout:
-        """Start a new episode in slot ``index``; ``seed`` restarts that slot's stream."""
+        """Start a new episode in slot ``index``; ``seed`` (an integer >= 0) restarts that
+        slot's stream."""
+        if seed is not None and (isinstance(seed, bool | np.bool_)
+                                 or not isinstance(seed, numbers.Integral) or seed < 0):
+            raise ValueError(f"seed must be an integer >= 0 or None, got {seed!r}")
         if seed is not None:
             self.rngs[index] = np.random.default_rng(seed)
         layout = self.scenario.sample(self.n_humans, self.rngs[index],
@@ -677,3 +683,16 @@ def _segment_segment_distance(a: np.ndarray, b: np.ndarray, edges: np.ndarray) -
 
     crosses = (side(a, b, c) * side(a, b, d) < 0) & (side(c, d, a) * side(c, d, b) < 0)
     return np.where(crosses, 0.0, dist)
+
+
+def check_layouts(config: EnvConfig, seeds: Iterable[int], what: str = "episode") -> None:
+    """Place the crowd of every episode seed in ``seeds`` as :meth:`SocialNavCore.reset`
+    would; ValueError naming the first seed whose crowd does not fit (so that runs fail
+    before any work, not at the episode that meets it)."""
+    scenario = make_scenario(config.scenario, **config.scenario_params)
+    for seed in seeds:
+        try:
+            scenario.sample(config.n_humans, np.random.default_rng(seed),
+                            randomize_attributes=config.randomize_attributes)
+        except ValueError as exc:
+            raise ValueError(f"{what} seed {seed}: {exc}") from None
