@@ -156,7 +156,8 @@ def bad_inputs(tmp: Path) -> list[dict]:
     import socialzoo
     from socialzoo.evaluation import evaluate, read_episodes, setting_from_config
     from socialzoo.rl.ac_trainer import ActorCriticTrainer
-    from socialzoo.rl.human_trainer import HumanTrainer, settings_from_config as humans_from
+    from socialzoo.rl.human_trainer import HumanTrainer
+    from socialzoo.rl.human_trainer import settings_from_config as humans_from
     from socialzoo.rl.trainer import ACTOR_CRITIC, Trainer, settings_from_config
     from socialzoo.run_identity import run_lock
     from socialzoo.sim import rollout
@@ -202,7 +203,7 @@ def bad_inputs(tmp: Path) -> list[dict]:
         results.append(_try(f"train.py {line}", attempt,
                             lambda m, line=line: _names_it(m, line, files), run_dir))
     for i, line in enumerate(HUMANS_BAD):
-        def attempt(line=line):
+        def attempt(line=line, i=i):
             from socialzoo.envs.config import strict_bool
 
             cfg = composed("train", ["+experiment=learned_humans", "mappo.iterations=1",

@@ -37,6 +37,16 @@ from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.io import atomic_write_text
 from socialzoo.policies.learned_human import human_features, intent_from_action
+from socialzoo.rl.mappo import (
+    CRITICS,
+    actor_from_checkpoint,
+    advantages,
+    build_actor,
+    build_critic,
+    build_loss,
+    load_human_checkpoint,
+    save_human_checkpoint,
+)
 from socialzoo.run_identity import (
     CONFIG_SECTIONS,
     RunIdentity,
@@ -49,16 +59,6 @@ from socialzoo.run_identity import (
     open_run,
     run_lock,
     summary_stamp,
-)
-from socialzoo.rl.mappo import (
-    CRITICS,
-    actor_from_checkpoint,
-    advantages,
-    build_actor,
-    build_critic,
-    build_loss,
-    load_human_checkpoint,
-    save_human_checkpoint,
 )
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
@@ -126,14 +126,14 @@ class HumanTrainSettings:
         """ValueError naming the first bad option."""
         from socialzoo.rl.trainer import check_field_types
 
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         check_field_types(self, "mappo.")
         if isinstance(self.hidden, str) or not isinstance(self.hidden, Sequence) \
                 or not self.hidden or any(isinstance(h, bool) or not isinstance(h, int)
                                           or h < 1 for h in self.hidden):
             raise ValueError(f"mappo.hidden must be a list of layer widths (integers >= 1), "
                              f"got {self.hidden!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         for name in ("n_envs", "steps_per_batch", "iterations", "epochs", "minibatch_size",
                      "n_neighbors", "checkpoint_interval", "threads"):
             value = getattr(self, name)
