@@ -178,9 +178,6 @@ class EnvConfig:
                                    strict_bool(option.name, getattr(self, option.name)))
         if not self.robot:
             object.__setattr__(self, "robot_visible", False)
-        if not isinstance(self.robot_sees_obstacles, bool):
-            raise ValueError(f"robot_sees_obstacles must be True or False, got "
-                             f"{self.robot_sees_obstacles!r}")
         n = self.n_humans
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 0:
             raise ValueError(f"n_humans must be an integer >= 0, got {n!r}")
@@ -313,7 +310,7 @@ def strict_bool(name: str, value: object) -> bool:
     ValueError naming ``name`` for anything else ("no", "off", 0, 1, ...)."""
     if isinstance(value, bool):
         return value
-    if type(value).__name__ == "bool" and type(value).__module__ == "numpy":
+    if getattr(value, "dtype", None) == bool and getattr(value, "shape", None) == ():
         return bool(value)  # a numpy bool
     if isinstance(value, str) and value.lower() in ("true", "false"):
         return value.lower() == "true"
