@@ -310,7 +310,7 @@ def strict_bool(name: str, value: object) -> bool:
     ValueError naming ``name`` for anything else ("no", "off", 0, 1, ...)."""
     if isinstance(value, bool):
         return value
-    if getattr(value, "dtype", None) == bool and getattr(value, "shape", None) == ():
+    if type(value).__name__ == "bool" and type(value).__module__ == "numpy":
         return bool(value)  # a numpy bool
     if isinstance(value, str) and value.lower() in ("true", "false"):
         return value.lower() == "true"
