@@ -67,8 +67,8 @@ class SocialNavBatchEnv(EnvBase):
 
     @property
     def n_obstacle_rows(self) -> int:
-        """K, the static obstacle rows after the humans in the robot's observation
-        (``split_robot_observation(obs, n_obstacles=env.n_obstacle_rows)``)."""
+        """K, the static obstacle rows after the humans: rows N .. N + K - 1 of
+        ``"humans"``."""
         return self.core.n_obstacle_rows
 
     def _set_seed(self, seed: int | None) -> None:
