@@ -15,7 +15,8 @@ from socialzoo.model_card import TABLE_END, TABLE_START
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = sorted(p.parent for p in (ROOT / "docs" / "reproduction").glob("*/study_table.csv"))
-DOCUMENTS = [ROOT / "REPRODUCTION.md", *(p / "README.md" for p in REPORTS)]
+DOCUMENTS = [ROOT / "REPRODUCTION.md",
+             *(p / "README.md" for p in REPORTS if (p / "README.md").is_file())]
 BLOCK = re.compile(r"<!-- generated: (\w[\w ]*?) from (\S+) by [^>]*-->\n(.*?)<!-- end: \1 -->",
                    re.S)
 CARD = re.compile(re.escape(TABLE_START) + r" from (\S+) by [^>]*-->\n.*?"
@@ -38,6 +39,7 @@ def _cards() -> dict[Path, str]:
 
 def test_the_reports_and_their_documents_are_found():
     assert ROOT / "docs/reproduction/scale0.05" in REPORTS
+    assert ROOT / "docs/reproduction/scale0.05/README.md" in DOCUMENTS
     for document in DOCUMENTS:
         blocks = _blocks(document.read_text())
         assert {name for name, _ in blocks} >= {"findings", "run"}, document

@@ -299,7 +299,22 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert all(r["train_scenario"] == "cc" and r["train_human_model"] == "sfm"
                and r["train_run"] == "sarl_cc_sfm_n2_s0" and r["complete"] == "True"
                for r in sarl)
-    assert all(0.0 <= float(r["success"]) <= 1.0 and r["success_count"] == "2" for r in table)
+    for row in table:  # each setting's mean is its episodes' mean, by the study's rule
+        with (Path(row["run_dir"]) / "episodes.csv").open(newline="") as handle:
+            episodes = list(csv.DictReader(handle))
+        success = [float(e["success"]) for e in episodes]
+        times = [float(e["time_to_goal"]) for e in episodes if e["success"] == "1.0"]
+        assert row["success_count"] == "2"
+        assert float(row["success"]) == pytest.approx(sum(success) / 2)
+        assert row["time_to_goal"] == "" if not times else \
+            float(row["time_to_goal"]) == pytest.approx(sum(times) / len(times))
+        assert int(row["time_to_goal_count"] or 0) == len(times)
+    # every episode is archived for committing, one compressed file per run or baseline
+    archives = sorted(p.name for p in (out / "episodes").iterdir())
+    assert archives == ["bp.csv.gz", "sarl_cc_sfm_n2_s0.csv.gz", "ssp.csv.gz"]
+    archived = study.read_episode_archives(out / "episodes")
+    assert len(archived) == 10 and {e["trial"] for e in archived} == {0, 1}
+    assert {e["run_dir"] for e in archived} == {r["run_dir"] for r in table}
     training = list(csv.DictReader(report.training_table.open(newline="")))
     assert [(r["policy"], r["episodes"]) for r in training] == [("sarl", "2")]
     names = {p.name for p in report.figures}
@@ -310,8 +325,14 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
                                                           for n in report.notes)
     assert not list(out.rglob("*.tmp"))  # written atomically
     findings = json.loads((out / "findings.json").read_text())
-    assert [f["number"] for f in findings] == list(range(1, 9))
-    assert report.findings == out / "findings.md" and "| 8 |" in report.findings.read_text()
+    assert [f["number"] for f in findings] == list(range(1, 13))
+    text = report.findings.read_text()
+    assert report.findings == out / "findings.md" and "| 12 |" in text
+    assert "from 10 test episodes (the per-episode results in `episodes/`)" in text
+    # the written report reads back: the same findings from its archived episodes
+    again = study.report([out], tmp_path / "again", figures=False)
+    assert again.findings.read_text() == text
+    assert (tmp_path / "again" / "study_table.csv").read_text() == report.table.read_text()
     # touching the checkpoint changes nothing: its tests name it by content
     checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
     later = time.time() + 60
