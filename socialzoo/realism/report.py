@@ -392,15 +392,44 @@ def write_report(results: Path, out: Path, data: str | None = None) -> None:
            f"{fit_all['sfm']['seed']}; every scene weighs the same whatever its size). "
            "Leave-one-scene-out: five fits per model, each without one test scene (zara3 "
            "and uni_examples always train); the shipped set is fitted on every scene. The "
-           "other parameters keep the spec defaults. Tests recover known parameters from "
-           "noise-free synthetic trajectories (within 5 %).", ""]
+           "other parameters keep the spec defaults"
+           + "".join(f"; {m.upper()} holds " + ", ".join(f"{k} = {v}" for k, v in
+                                                      fit_all[m]["fixed"].items())
+                     + " fixed, in its default rows too" for m in MODELS if fit_all[m]["fixed"])
+           + (" (ORCA's preferred velocity then has the agent's preferred speed v0, as the "
+              "force models' desired velocity does, instead of the spec's unit vector that "
+              "caps it at 1 m/s)" if fit_all["orca"]["fixed"].get("pref_speed") == "v_max"
+              else "")
+           + ". Tests recover known parameters from noise-free synthetic trajectories "
+           "(within 5 %).", ""]
     md += param_lines
     md += ["## Run times", "",
            "Wall and process CPU seconds on the development machine (2 cores shared with "
            "other jobs, one process per run, single-threaded kernels): the wall times "
            "include waiting for the cores; the CPU times are the work.", ""]
     md += timing_table(results)
-    md += ["", "## Reproduce", "", "```",
+    budgets = ", ".join(f"{fit_all[m]['budget']} ({m.upper()}, {len(fit_all[m]['params'])} "
+                        f"parameters)" for m in MODELS)
+    md += ["", "## Limits", "",
+           f"* The fits are frugal: {fit_all['sfm']['windows_per_scene']} training windows "
+           f"per scene and {budgets} objective evaluations, sized to the shared 2-core "
+           "machine they ran on. A fit stopped by its budget (see the evaluation counts "
+           "above) may not be the optimum; the test scores use every window of the left-out "
+           "scene, so they are honest about whatever the fit found.",
+           f"* Not fitted: the pedestrian radius ({RADIUS} m, the scenario's in the study) and "
+           "the force models' contact terms (k1, k2), which act whenever two bodies overlap, "
+           "and no model here has a group term; people walking side by side are treated as "
+           "strangers.",
+           "* Goal-conditioning hands every model the real end position, which favours "
+           "goal-directed motion; constant velocity, which does not use it, is the "
+           "unconditioned reference.",
+           "* Not done yet: training a robot policy among the calibrated crowds and testing it "
+           "against the default ones (the issue's further step)."
+           + ("" if all(scene_mode.values()) else " The everyone-simulated mode is "
+              "implemented and tested but not scored here (`benchmarks/realism_runs.py "
+              "--scene-mode` adds it)."),
+           ""]
+    md += ["## Reproduce", "", "```",
            "pip install 'socialzoo[realism]'",
            "python benchmarks/realism_runs.py --data DIR --out docs/realism/results",
            "python -m socialzoo.realism report --results docs/realism/results "
