@@ -213,8 +213,9 @@ def test_parallel_api_with_a_mixed_crowd(scenario):
                                  time_limit=5.0)
     parallel_api_test(env, num_cycles=40)
     obs, _ = env.reset(seed=0)
-    assert obs["robot"].shape == (9 + 7 * 5,) and obs["human_2"].shape == (16 + 7 * 4,)
-    assert split_robot_observation(obs["robot"])["humans"].shape == (5, 7)
+    k = {"cc": 0, "ccso": 3}[scenario]  # CCSO's three discs are obstacle rows of the robot's
+    assert obs["robot"].shape == (9 + 7 * (5 + k),) and obs["human_2"].shape == (16 + 7 * 4,)
+    assert split_robot_observation(obs["robot"], n_obstacles=k)["humans"].shape == (5, 7)
     assert split_human_observation(obs["human_2"])["self"].shape == (10,)
 
 

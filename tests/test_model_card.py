@@ -77,3 +77,44 @@ def test_ship_copies_a_loadable_policy_and_skips_unfinished_runs(tmp_path):
     assert study.main(["ship", str(run), "--out", str(tmp_path / "cli")]) == 0
     assert (tmp_path / "cli" / run.name / "MODEL_CARD.md").is_file()
     assert study.main(["ship", str(tmp_path / "missing"), "--out", str(tmp_path)]) == 2
+
+
+def _episode(trial, success, time_to_goal, scenario="cc", n_humans=5):
+    return {"trial": trial, "scenario": scenario, "human_model": "hsfm", "n_humans": n_humans,
+            "noise": 0.0, "robot_visible": True, "success": success,
+            "collision": 0.0, "timeout": 1.0 - success, "time_to_goal": time_to_goal,
+            "path_length": time_to_goal - 1.0, "discounted_return": 0.1 * success,
+            "space_compliance": 0.9 if success else float("nan")}
+
+
+def test_test_table_is_generated_from_the_episodes():
+    from socialzoo.model_card import test_table
+
+    rows = [_episode(0, 1.0, 10.0), _episode(1, 0.0, float("nan")),
+            _episode(0, 1.0, 12.0, scenario="pt"), _episode(0, 1.0, 20.0, n_humans=25)]
+    lines = test_table(rows).splitlines()
+    assert lines[2:] == [  # CC before PT, crowds in increasing size
+        "  | CC | 5 | HSFM | 0 | 0.50 (1/2) | 0.00 | 0.50 | 10.0 | 9.0 | 0.050 | 0.90 |",
+        "  | CC | 25 | HSFM | 0 | 1.00 (1/1) | 0.00 | 0.00 | 20.0 | 19.0 | 0.100 | 0.90 |",
+        "  | PT | 5 | HSFM | 0 | 1.00 (1/1) | 0.00 | 0.00 | 12.0 | 11.0 | 0.100 | 0.90 |"]
+    failed = test_table([_episode(0, 0.0, float("nan"))]).splitlines()[2]
+    assert "| 0.00 (0/1) |" in failed and failed.endswith("| – | – | 0.000 | – |")
+    with pytest.raises(ValueError, match="at least one setting"):
+        test_table([])
+
+
+def test_a_cards_test_table_is_replaced_not_repeated_and_survives_shipping(tmp_path):
+    from socialzoo.model_card import TABLE_END, TABLE_START, test_table, with_test_table
+
+    run = _run(tmp_path)
+    dest = ship(run, tmp_path / "out" / run.name)
+    card = dest / "MODEL_CARD.md"
+    first = with_test_table(card.read_text(), test_table([_episode(0, 1.0, 10.0)]), "here")
+    assert first.count(TABLE_START) == 1 and "generated: test results from here by" in first
+    second = with_test_table(first, test_table([_episode(0, 0.0, float("nan"))]))
+    assert second.count(TABLE_START) == second.count(TABLE_END) == 1
+    assert "0.00 (0/1)" in second and "1.00 (1/1)" not in second
+    card.write_text(second)
+    ship(run, dest)  # shipping again rewrites the card but keeps the report's table
+    assert "0.00 (0/1)" in card.read_text()
+    assert card.read_text().startswith("# SARL, trained in CC with 5 SFM humans (seed 3)")

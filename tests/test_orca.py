@@ -458,7 +458,10 @@ def test_many_crowds_in_parallel_equal_serial():
     """B >= 8 crowds are split across threads: same bits as one crowd at a time."""
     rng = np.random.default_rng(3)
     b, n = 9, 6
-    init = {"position": rng.uniform(-3, 3, (b, n, 2)), "velocity": np.zeros((b, n, 2)),
+    position = rng.uniform(-3, 3, (b, n, 2))
+    inside = np.all(np.abs(position) < 1.0 + R, axis=-1)  # start everyone outside the box
+    position[inside, 0] += np.where(position[inside, 0] < 0, -2.0, 2.0)
+    init = {"position": position, "velocity": np.zeros((b, n, 2)),
             "goal": rng.uniform(-3, 3, (b, n, 2)), "radius": np.full((b, n), R),
             "v_max": np.ones((b, n))}
     walls = [{"type": "polygon", "vertices": [(-1, -1), (1, -1), (1, 1), (-1, 1)]}]

@@ -95,3 +95,45 @@ def test_a_changed_number_is_caught(tmp_path):
     assert ours != committed
     assert "SARL has the highest success: holds" in ours
     assert "SARL has the highest success: **does not hold**" in committed
+
+
+def test_episode_archives_are_byte_stable_and_read_back(tmp_path):
+    runs = []
+    for name, policy in (("sarl_cc_sfm_n5_s0/cc_sfm_n5_noise0.0", "sarl"),
+                         ("bp/cc_sfm_n5_noise0.0", "bp")):
+        run = tmp_path / "results" / name
+        run.mkdir(parents=True)
+        (run / "episodes.csv").write_text(
+            "policy,checkpoint,n_humans,noise,robot_visible,trial,success,time_to_goal\n"
+            f"{policy},{'runs/sarl_cc_sfm_n5_s0/checkpoints/best.pt' if policy == 'sarl' else ''}"
+            ",5,0.0,True,0,1.0,12.5\n"
+            f"{policy},,5,0.0,True,1,0.0,\n"
+            f"{policy},,5,0.0,True,2,1.0,9.0\n")  # trial 2 is beyond the setting's trials
+        runs.append({"run_dir": str(run), "trials": 2, "policy": policy,
+                     "checkpoint": "runs/sarl_cc_sfm_n5_s0/checkpoints/best.pt"
+                     if policy == "sarl" else ""})
+    out = tmp_path / "episodes"
+    paths = study.write_episode_archives(runs, out)
+    assert [p.name for p in paths] == ["bp.csv.gz", "sarl_cc_sfm_n5_s0.csv.gz"]
+    first = [p.read_bytes() for p in paths]
+    study.write_episode_archives(runs, out)
+    assert [p.read_bytes() for p in paths] == first  # no timestamp in the gzip header
+    rows = study.read_episode_archives(out)
+    assert [(r["policy"], r["trial"], r["success"]) for r in rows] == \
+        [("bp", 0, 1.0), ("bp", 1, 0.0), ("sarl", 0, 1.0), ("sarl", 1, 0.0)]
+    assert rows[1]["time_to_goal"] != rows[1]["time_to_goal"]  # an empty cell is NaN
+    assert rows[0]["robot_visible"] is True and rows[0]["run_dir"] == runs[1]["run_dir"]
+
+
+def test_documents_need_their_generated_blocks(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("intro\n<!-- generated: run old -->\nstale\n<!-- end: run -->\nend\n")
+    study.update_documents([page], {"run": "fresh\n", "findings": "x\n"}, "from here")
+    assert page.read_text() == \
+        "intro\n<!-- generated: run from here -->\nfresh\n<!-- end: run -->\nend\n"
+    plain = tmp_path / "plain.md"
+    plain.write_text("no blocks\n")
+    with pytest.raises(ValueError, match="has no generated block"):
+        study.update_documents([plain], {"run": "fresh\n"})
+    with pytest.raises(ValueError, match="no generated block 'findings'"):
+        study.replace_block(page.read_text(), "findings", "x\n")
