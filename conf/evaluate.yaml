@@ -2,6 +2,8 @@
 #   python evaluate.py policy=ssp scenario=pt human_model=sfm n_humans=15
 #   python evaluate.py --multirun policy=bp,ssp,orca scenario=cc,pt \
 #       human_model=orca,sfm,hsfm n_humans=5,10,15,20,25
+#   python evaluate.py policy=orca human_policy=learned \
+#       human_checkpoint=checkpoints/crowds/learned_humans_cc_hsfm_n5_s0/best.pt   # a learned crowd
 defaults:
   - scenario: cc
   - human_model: hsfm
@@ -14,6 +16,9 @@ trials: 100
 seed_offset: 1000
 noise: 0.0             # Gaussian sigma as a fraction of relative position/velocity
 robot_visible: true    # the study's tests: humans see the robot
+human_policy: null     # null: scripted (the human_model) | learned: the crowd of human_checkpoint
+human_checkpoint: null # PATH of a learned crowd (train.py +experiment=learned_humans best.pt)
+learned_humans: []     # with human_policy=learned: the humans it drives ([human_0,human_3]); []: all
 env: {}                # any other socialzoo.envs.EnvConfig option; it overrides the groups,
                        # e.g. per-human models: '+env.human_model=[orca,sfm,hsfm,sfm,orca]'
 workers: 2             # worker processes

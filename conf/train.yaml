@@ -5,6 +5,7 @@
 #   python train.py policy=cadrl human_model=sfm scenario=cc seed=1
 #   python train.py il.episodes=20 il.epochs=2 train.episodes=50     # a short run
 #   python train.py resume=true hydra.run.dir=runs/train/<run>        # continue from last.pt
+#   python train.py human_policy=learned human_checkpoint=PATH        # among a learned crowd
 defaults:
   - scenario: hs
   - human_model: hsfm
@@ -14,6 +15,9 @@ defaults:
 n_humans: ${policy.training_humans}   # CADRL: 1, SARL: 5 (from conf/policy/)
 seed: 0
 resume: false          # continue from <run dir>/checkpoints/last.pt (same options)
+human_policy: null     # null: scripted (the human_model) | learned: the crowd of human_checkpoint
+human_checkpoint: null # PATH of a learned crowd (train.py +experiment=learned_humans best.pt)
+learned_humans: []     # with human_policy=learned: the humans it drives ([human_0,human_3]); []: all
 env:                   # the training env (any socialzoo.envs.EnvConfig option)
   human_dt: 0.0125     # the study's training substep (its tests use 0.01)
   robot_visible: false # the study trains with the robot invisible to the humans

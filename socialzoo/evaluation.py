@@ -51,6 +51,7 @@ from socialzoo.run_identity import (
     open_run,
     run_lock,
     summary_stamp,
+    top_level_env_options,
 )
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
@@ -114,7 +115,8 @@ class EvalSetting:
 
 def setting_from_config(cfg: Any) -> EvalSetting:
     """The EvalSetting of a resolved ``evaluate.py`` config; ValueError naming a bad option
-    (booleans must be true or false, counts integers)."""
+    (booleans must be true or false, counts integers; ``human_policy=...`` and
+    ``+env.human_policy=...`` both given with different values)."""
     from omegaconf import OmegaConf
 
     from socialzoo.envs.config import strict_bool
@@ -128,6 +130,7 @@ def setting_from_config(cfg: Any) -> EvalSetting:
         "noise": cfg.noise,
         "robot_visible": strict_bool("robot_visible", cfg.robot_visible),
         **(OmegaConf.to_container(cfg.env, resolve=True) or {}),
+        **top_level_env_options(cfg),  # human_policy=learned human_checkpoint=PATH
     }
     return EvalSetting(policy=cfg.policy.name, env=env, trials=cfg.trials,
                        seed_offset=cfg.seed_offset, checkpoint=cfg.checkpoint,

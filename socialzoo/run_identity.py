@@ -193,13 +193,57 @@ CONFIG_SECTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ..
 }
 #: Config keys naming a checkpoint file: named by content in default directory names.
 CHECKPOINT_KEYS = ("checkpoint", "il.checkpoint", "env.human_checkpoint")
+#: Top-level keys of the evaluate / train configs that are EnvConfig options:
+#: ``human_policy=learned`` means ``env.human_policy=learned``. Their default, null (or an
+#: empty list), leaves the env's own value.
+TOP_LEVEL_ENV_KEYS = ("human_policy", "human_checkpoint", "learned_humans")
+
+
+def _plain(value: Any) -> Any:
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
+
+
+def top_level_env_options(config: Mapping[str, Any], strict: bool = True) -> dict[str, Any]:
+    """The env options a config gives as top-level keys (:data:`TOP_LEVEL_ENV_KEYS`), those
+    that are set (not null, not an empty list).
+
+    Raises:
+        ValueError: (``strict``) a key is given both ways with different values, e.g.
+            ``human_policy=learned`` and ``+env.human_policy=scripted`` (naming both).
+    """
+    env = _plain(config.get("env")) or {}
+    out = {}
+    for key in TOP_LEVEL_ENV_KEYS:
+        value = _plain(config.get(key))
+        if value is None or (isinstance(value, list | tuple) and not value):
+            continue
+        if strict and key in env and canonical(env[key]) != canonical(value):
+            raise ValueError(f"{key}={value!r} and env.{key}={env[key]!r} disagree: give "
+                             f"the option once ({key}=... or +env.{key}=...)")
+        out[key] = value
+    return out
+
+
+def fold_env_keys(config: Mapping[str, Any]) -> dict[str, Any]:
+    """A plain copy of ``config`` with its set top-level env keys moved into ``env`` (the
+    top-level value wins) and the unset ones dropped: both spellings of an option compare
+    and hash alike, and configs that leave them at their defaults are unchanged."""
+    moved = top_level_env_options(config, strict=False)
+    out = {k: _plain(v) for k, v in config.items() if k not in TOP_LEVEL_ENV_KEYS}
+    if moved:
+        out["env"] = {**(out.get("env") or {}), **moved}
+    return out
 
 
 def config_name_hash(kind: str, *, _root_: Any) -> str:
     """``${sz.run_hash:KIND}``: 8 hex digits of everything in a config that changes the
     results of a run of ``kind`` and that its default directory name does not spell (a
     checkpoint by its content when the file exists). The run's extent (trials, episodes,
-    iterations) is left out, so an extended run finds its directory."""
+    iterations) is left out, so an extended run finds its directory. A top-level env key
+    (``human_policy=learned``, :data:`TOP_LEVEL_ENV_KEYS`) counts as its ``env.`` spelling;
+    left at its default it adds nothing (directory names from before the key are kept)."""
     from omegaconf import OmegaConf
 
     if kind not in CONFIG_SECTIONS:
@@ -212,6 +256,9 @@ def config_name_hash(kind: str, *, _root_: Any) -> str:
             node = _root_[section]
             picked[section] = OmegaConf.to_container(node, resolve=True) \
                 if OmegaConf.is_config(node) else node
+    moved = top_level_env_options(_root_, strict=False)  # human_policy=... is env.human_policy
+    if moved:
+        picked["env"] = {**(picked.get("env") or {}), **moved}
     flat = {k: v for k, v in flatten(picked).items()
             if k not in spelled and not any(k == i or k.startswith(i + ".") for i in ignore)}
     for key in CHECKPOINT_KEYS:
@@ -324,6 +371,7 @@ def config_diff(stored: Mapping[str, Any], current: Mapping[str, Any],
     that change results), leaving out ``ignore`` (dotted keys or prefixes). A field present
     on one side only counts as a difference. Returns ``"key: stored X, requested Y"``."""
     def pick(config: Mapping[str, Any]) -> dict[str, Any]:
+        config = fold_env_keys(config)
         out = {}
         for section in sections:
             if section in config:

@@ -59,6 +59,7 @@ from socialzoo.run_identity import (
     open_run,
     run_lock,
     summary_stamp,
+    top_level_env_options,
 )
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
@@ -483,7 +484,7 @@ def settings_from_config(cfg) -> HumanTrainSettings:
         "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
         "human_model": cfg.human_model.name,
         "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        "n_humans": cfg.n_humans, **env_options})
+        "n_humans": cfg.n_humans, **env_options, **top_level_env_options(cfg)})
     options = OmegaConf.to_container(cfg.mappo, resolve=True)
     known = {f.name for f in dataclasses.fields(HumanTrainSettings)} - {"env", "seed"}
     unknown = sorted(set(options) - known)

@@ -70,6 +70,7 @@ from socialzoo.run_identity import (
     open_run,
     run_lock,
     summary_stamp,
+    top_level_env_options,
 )
 
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
@@ -244,7 +245,8 @@ def settings_from_config(cfg: Any) -> TrainSettings:
         "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
         "human_model": cfg.human_model.name,
         "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        "n_humans": cfg.n_humans, **env_options})
+        "n_humans": cfg.n_humans, **env_options,
+        **top_level_env_options(cfg)})  # human_policy=learned human_checkpoint=PATH
     sections = {}
     for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
         options = OmegaConf.to_container(cfg.get(name, {}), resolve=True) or {}
