@@ -119,3 +119,19 @@ def test_bad_arguments():
     assert sum(len(w) for w in sub["s"]) == 2
     again = training_windows({"s": [windows]}, 2, seed=3)
     np.testing.assert_array_equal(sub["s"][0].start, again["s"][0].start)
+
+
+def test_the_objective_is_infinite_when_the_model_diverges(monkeypatch):
+    import math
+
+    from socialzoo.realism import calibration
+    from socialzoo.realism.data import Recording
+    from socialzoo.realism.protocol import WINDOW_FRAMES, make_windows
+
+    n = WINDOW_FRAMES
+    pos = np.outer(0.4 * np.arange(n), (1.0, 0.0))[:, None]
+    windows = {"s": [make_windows(Recording("r", 10 * np.arange(n), np.arange(1), pos))]}
+    assert math.isfinite(calibration.objective("sfm", {}, windows))
+    monkeypatch.setattr(calibration, "predict",
+                        lambda *a, **k: np.full((1, 1, 12, 2), np.nan))
+    assert calibration.objective("sfm", {}, windows) == math.inf

@@ -72,3 +72,37 @@ def test_overall_averages_the_test_scenes_only():
     assert out == {"windows": 5, "ade": 2.0, "speed_hist": [1, 2]}
     with pytest.raises(ValueError, match="no test scene"):
         overall({"zara3": a})
+
+
+def test_a_diverged_window_is_counted_and_left_out_not_averaged_as_nan():
+    from socialzoo.realism.scores import summarize
+
+    good = {"ade": np.array([0.2, 0.4]), "fde": np.array([0.3, 0.5]),
+            "speed": np.full(24, 1.0), "speed_real": np.full(24, 1.0),
+            "min_dist": np.array([1.0, 2.0]), "min_dist_real": np.array([1.0, 2.0]),
+            "diverged": np.array([0])}
+    bad = {k: v[:0] for k, v in good.items() if k != "diverged"} | {"diverged": np.array([1])}
+    figures = summarize([good, bad])
+    assert figures["windows"] == 3 and figures["diverged"] == 1
+    assert figures["ade"] == pytest.approx(0.3) and figures["fde"] == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="1 diverged"):
+        summarize([bad])
+
+
+
+def test_window_samples_count_a_non_finite_prediction_as_diverged():
+    n = WINDOW_FRAMES
+    pos = np.full((n, 2, 2), np.nan)
+    pos[:, 0] = np.outer(0.4 * np.arange(n), (1.0, 0.0))
+    pos[:, 1] = np.outer(0.4 * np.arange(n), (0.0, 1.0)) + (9.0, 0.0)
+    windows = make_windows(Recording("r", 10 * np.arange(n), np.arange(2), pos))
+    fut = windows.truth()[1]
+    pred = fut.copy()
+    pred[0, 0, 3:] = np.nan  # the first agent's prediction blows up after frame 3
+    samples = window_samples(windows, pred)
+    assert samples["diverged"].tolist() == [1]
+    assert samples["ade"].tolist() == [0.0] and samples["min_dist"].shape == (1,)
+    assert samples["speed"].shape == (12,)
+    figures = summarize([samples])
+    assert figures["windows"] == 2 and figures["diverged"] == 1 and figures["ade"] == 0.0
+    assert summarize([window_samples(windows, fut)])["diverged"] == 0

@@ -117,13 +117,16 @@ def training_windows(scenes: Mapping[str, list[Recording | Windows]],
 
 def objective(model: str, params: Mapping[str, object], windows: Mapping[str, list[Windows]],
               pool_slots: int = POOL_SLOTS) -> float:
-    """Mean over scenes of the scene's mean ADE (m) with ``params``."""
+    """Mean over scenes of the scene's mean ADE (m) with ``params``; +inf when the model
+    diverges on any window (a non-finite prediction), so the search moves away from
+    parameters the model cannot integrate rather than comparing NaN."""
     per_scene = []
     for scene_windows in windows.values():
         ade = [displacement_errors(predict(model, w, params, pool_slots), w.truth()[1])[0]
                for w in scene_windows]
         per_scene.append(float(np.concatenate(ade).mean()))
-    return float(np.mean(per_scene))
+    value = float(np.mean(per_scene))
+    return value if math.isfinite(value) else math.inf
 
 
 def calibrate(model: str, scenes: Mapping[str, list[Recording | Windows]], budget: int = 60,

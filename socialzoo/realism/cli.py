@@ -69,7 +69,8 @@ def format_table(result: Mapping[str, object]) -> str:
             f"{scene:<13}{f['windows']:>8d}{f['ade']:>8.3f}{f['fde']:>8.3f}"
             f"{f['speed_mean']:>7.2f}{f['speed_real_mean']:>6.2f}{f['speed_w1']:>6.2f}"
             f"{f['min_dist_median']:>6.2f}{f['min_dist_real_median']:>6.2f}"
-            f"{f['collision_rate']:>6.2f}{f['collision_rate_real']:>6.2f}")
+            f"{f['collision_rate']:>6.2f}{f['collision_rate_real']:>6.2f}"
+            + (f"  ({f['diverged']} diverged, left out)" if f.get("diverged") else ""))
     lines.append(f"({result['seconds']:.1f} s)")
     return "\n".join(lines)
 

@@ -80,6 +80,22 @@ def ade_table(rows: list[tuple[str, dict[str, dict]]]) -> list[str]:
     return lines
 
 
+def diverged_line(rows: list[tuple[str, dict[str, dict]]]) -> str:
+    """The sentence that says on how many test windows each predictor diverged (a
+    non-finite prediction, left out of its figures: :mod:`socialzoo.realism.scores`)."""
+    cases = []
+    for label, scenes in rows:
+        where = {s: scenes[s].get("diverged", 0) for s in TEST_SCENES}
+        if any(where.values()):
+            cases.append(f"{label}: " + ", ".join(f"{n} of {scenes[s]['windows']} in {s}"
+                                                  for s, n in where.items() if n))
+    if not cases:
+        return "Every predictor stayed finite on every test window."
+    return ("Windows left out because the prediction diverged (non-finite; HSFM's explicit "
+            "heading controller becomes too stiff for the 0.01 s substep when a recorded "
+            "neighbour stands deep inside the agent's disc): " + "; ".join(cases) + ".")
+
+
 def distribution_table(rows: list[tuple[str, dict[str, dict]]]) -> list[str]:
     lines = ["| predictor | speed m/s (real) | speed W1 m/s | min. distance m (real) | "
              "collision rate (real) |", "|---|---|---|---|---|"]
@@ -317,6 +333,7 @@ def write_report(results: Path, out: Path, data: str | None = None) -> None:
            "ADE / FDE (m) on the test scenes. Calibrated rows: each scene predicted with the "
            "parameters fitted without it (leave-one-scene-out).", ""]
     md += ade_table(rows)
+    md += ["", diverged_line(rows)]
     md += ["", f"![speed histograms](realism/{SPEED_FIGURE})", "",
            "Distributions (means over the test scenes; the real tracks' figure in "
            "parentheses):", ""]

@@ -15,6 +15,12 @@ all predicted frames of a scene:
 
 A scene's figures average over its windows (ADE, FDE) or pool them (the rest);
 "overall" averages the five test scenes' figures, the field's convention.
+
+A model can *diverge* on a window: its prediction leaves the finite numbers (HSFM's
+explicit heading controller does when a recorded neighbour stands deep inside the agent's
+disc, e.g. 0.17 m apart with r = 0.3 m: the repulsion A exp((2r - d) / B) makes the
+rotational dynamics too stiff for the 0.01 s substep). Such windows are counted
+(``diverged``) and left out of every figure of their scene, never averaged in as NaN.
 """
 
 from __future__ import annotations
@@ -85,35 +91,41 @@ def min_distances(windows: Windows, tracks: np.ndarray) -> np.ndarray:
 
 def window_samples(windows: Windows, pred: np.ndarray) -> dict[str, np.ndarray]:
     """Per-agent samples of one recording: "ade", "fde" [M] (m), "speed", "speed_real"
-    [M*12] (m/s), "min_dist", "min_dist_real" [M] (m)."""
+    [M*12] (m/s), "min_dist", "min_dist_real" [M] (m) of the agents whose prediction stays
+    finite, and "diverged" [1], the count of those that do not."""
     obs, fut = windows.truth()
     if pred.shape != fut.shape:
         raise ValueError(f"prediction has shape {pred.shape}, expected {fut.shape}")
     used = windows.agents >= 0
+    finite = np.isfinite(pred).all(axis=(-2, -1))  # [W, S]
+    keep = finite[used]
     ade, fde = displacement_errors(pred, fut)
     dt = windows.recording.frame_dt
-    last = obs[:, :, -1][used]
+    last = obs[:, :, -1][used][keep]
     return {
-        "ade": ade, "fde": fde,
-        "speed": frame_speeds(last, pred[used], dt).ravel(),
-        "speed_real": frame_speeds(last, fut[used], dt).ravel(),
-        "min_dist": min_distances(windows, pred),
-        "min_dist_real": min_distances(windows, fut),
+        "ade": ade[keep], "fde": fde[keep],
+        "speed": frame_speeds(last, pred[used][keep], dt).ravel(),
+        "speed_real": frame_speeds(last, fut[used][keep], dt).ravel(),
+        "min_dist": min_distances(windows, pred)[keep],
+        "min_dist_real": min_distances(windows, fut)[keep],
+        "diverged": np.array([int((~keep).sum())]),
     }
 
 
 def summarize(samples: Sequence[Mapping[str, np.ndarray]]) -> dict[str, float | int | list]:
     """A scene's figures from the samples of its recordings (see the module docstring)."""
     pooled = {k: np.concatenate([s[k] for s in samples]) for k in samples[0]}
+    diverged = int(pooled.pop("diverged", np.zeros(1)).sum())
     n = int(pooled["ade"].size)
     if n == 0:
-        raise ValueError("a scene without windows has no scores")
+        raise ValueError(f"a scene without windows has no scores ({diverged} diverged)")
     finite = np.isfinite(pooled["min_dist"])
     finite_real = np.isfinite(pooled["min_dist_real"])
     hist = np.histogram(np.clip(pooled["speed"], 0.0, SPEED_BINS[-1]), SPEED_BINS)[0]
     hist_real = np.histogram(np.clip(pooled["speed_real"], 0.0, SPEED_BINS[-1]), SPEED_BINS)[0]
     return {
-        "windows": n,
+        "windows": n + diverged,  # every window of the scene, the diverged ones included
+        "diverged": diverged,
         "ade": float(pooled["ade"].mean()),
         "fde": float(pooled["fde"].mean()),
         "speed_mean": float(pooled["speed"].mean()),
@@ -139,7 +151,7 @@ def overall(scenes: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
     for key, value in scenes[chosen[0]].items():
         if isinstance(value, list):
             out[key] = np.sum([scenes[s][key] for s in chosen], axis=0).tolist()
-        elif key == "windows":
+        elif key in ("windows", "diverged"):
             out[key] = int(sum(scenes[s][key] for s in chosen))
         else:
             out[key] = float(np.mean([scenes[s][key] for s in chosen]))
