@@ -1032,9 +1032,11 @@ def read_episode_archives(folder: str | os.PathLike) -> list[dict[str, Any]]:
 
 def is_committed_report(folder: str | os.PathLike) -> bool:
     """Whether ``folder`` is a written report (``study_table.csv``, optionally
-    ``episodes/``) rather than a tree of run directories."""
+    ``episodes/``, or only a ``training_table.csv``: the training runs of a study whose
+    test blocks are rerun) rather than a tree of run directories."""
     folder = Path(folder)
-    return (folder / "study_table.csv").is_file() and \
+    return ((folder / "study_table.csv").is_file()
+            or (folder / "training_table.csv").is_file()) and \
         next(folder.rglob("summary.json"), None) is None
 
 
@@ -1199,7 +1201,8 @@ def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict
         for raw in _raw_episodes(Path(row["run_dir"]) / "episodes.csv", row["trials"])[1]:
             episodes.append(parse_episode({"run_dir": row["run_dir"], **raw}))
     for folder in committed:
-        tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
+        if (folder / "study_table.csv").is_file():
+            tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
         if (folder / "training_table.csv").is_file():
             trains += read_table(folder / "training_table.csv")
         episodes += read_episode_archives(folder / EPISODE_ARCHIVE)
