@@ -57,6 +57,8 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from socialzoo.study_time import EVAL_RATES, TRAIN_RATES, JobCost, describe, load_rates, predict
+
 log = logging.getLogger(__name__)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -197,6 +199,15 @@ class Job:
     total: int
     checkpoint: str | None = None
     detail: str = ""
+    policy: str = ""
+    n_humans: int = 0
+    parallel: int = 1  # the block's jobs at once (study.jobs)
+
+    def cost(self) -> JobCost:
+        """What the job has left, for :func:`socialzoo.study_time.predict`."""
+        kind = "train" if primary_config(self.experiment) == "train" else "test"
+        remaining = 0 if self.status in ("done", "conflict", "stale") else self.total - self.done
+        return JobCost(kind, self.policy, self.n_humans, max(0, remaining), self.parallel)
 
 
 def _is_group(key: str) -> bool:
@@ -369,8 +380,16 @@ def plan(experiment: str, overrides: Sequence[str] = ()) -> list[Job]:
                 status, done, total, checkpoint, detail = job_state_detail(primary, cfg,
                                                                            run_dir)
                 out.append(Job(block, tuple(job), run_dir, status, done, total,
-                               None if checkpoint is None else str(checkpoint), detail))
+                               None if checkpoint is None else str(checkpoint), detail,
+                               policy=str(cfg.policy.name), n_humans=int(cfg.n_humans),
+                               parallel=_parallel(cfg)))
     return out
+
+
+def _parallel(cfg: DictConfig) -> int:
+    """The jobs a block runs at once (``study.jobs``, 1 when unset or not a count)."""
+    jobs = OmegaConf.select(cfg, "study.jobs", default=1)
+    return jobs if isinstance(jobs, int) and not isinstance(jobs, bool) and jobs >= 1 else 1
 
 
 def cover(jobs: Sequence[Sequence[str]]) -> list[list[str]]:
@@ -1314,6 +1333,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for p in (p_plan, p_run):
         p.add_argument("experiment", help=f"one of {experiment_names()}")
         p.add_argument("overrides", nargs="*", help="Hydra overrides (sweeps allowed)")
+    p_plan.add_argument("--eval-rates", default=str(EVAL_RATES), metavar="JSON",
+                        help="test-episode rates of this host (benchmarks/eval_speed.py)")
+    p_plan.add_argument("--train-rates", default=str(TRAIN_RATES), metavar="JSON",
+                        help="training rates of this host (benchmarks/train_speed.py)")
     p_run.add_argument("--dry-run", action="store_true", help="print the commands only")
     p_run.add_argument("--keep-going", action="store_true",
                        help="run the other multiruns when one fails")
@@ -1348,6 +1371,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 counts[job.status] += 1
             print(f"{len(jobs)} jobs: " + ", ".join(f"{n} {s}" for s, n in sorted(
                 counts.items())))
+            eval_speed, train_speed, sources = load_rates(args.eval_rates, args.train_rates)
+            print(describe(predict([job.cost() for job in jobs], eval_speed, train_speed),
+                           sources))
         elif args.command == "run":
             cmds = run(args.experiment, args.overrides, dry_run=args.dry_run,
                        keep_going=args.keep_going)

@@ -1,0 +1,75 @@
+"""The plan's predicted wall time: hand-computed from synthetic benchmark results."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from socialzoo import study
+from socialzoo.study_time import JobCost, describe, interpolate, load_rates, predict
+
+EVAL = {"rows": [{"policy": "sarl", "n_humans": 5, "episode_ms": 1000.0},
+                 {"policy": "sarl", "n_humans": 15, "episode_ms": 3000.0},
+                 {"policy": "sarl", "n_humans": 25, "episode_ms": 4000.0},
+                 {"policy": "bp", "n_humans": 5, "episode_ms": 100.0}]}
+TRAIN = {"results": {"sarl": {"extrapolated_full_run_min": {"process_lag1": 60.0,
+                                                             "inline": 90.0}},
+                     "lstm_rl": {"extrapolated_full_run_min": {"il_collect": 10.0,
+                                                                "il_epochs": 5.0,
+                                                                "rl": 45.0}}}}
+
+
+def test_interpolation_is_linear_between_sizes_and_flat_beyond():
+    points = [(5, 1.0), (15, 3.0), (25, 4.0)]
+    assert [interpolate(points, n) for n in (3, 5, 10, 15, 20, 25, 40)] == \
+        [1.0, 1.0, 2.0, 3.0, 3.5, 4.0, 4.0]
+    with pytest.raises(ValueError, match="no measured points"):
+        interpolate([], 5)
+
+
+def test_prediction_by_hand():
+    costs = [JobCost("test", "sarl", 10, 100, parallel=2),   # 100 x 2 s, two at once
+             JobCost("test", "bp", 25, 10, parallel=2),      # 10 x 0.1 s (flat beyond 5)
+             JobCost("train", "sarl", 5, 5000),              # half the reference run: 30 min
+             JobCost("train", "lstm_rl", 5, 10000, parallel=2),  # 60 min, two at once
+             JobCost("test", "cadrl", 5, 3), JobCost("train", "cadrl", 1, 0)]
+    p = predict(costs, EVAL, TRAIN)
+    assert p.test_s == pytest.approx(201.0) and p.train_s == pytest.approx(5400.0)
+    assert p.wall_s == pytest.approx(100.5 + 1800.0 + 1800.0)
+    assert p.test_episodes == 113 and p.train_jobs == 2  # cadrl's finished run is not left
+    assert p.unknown == ["test episodes of cadrl"]
+    text = describe(p, ["a.json"])
+    assert text.startswith("predicted wall time of what is left: 1.0 h with the study's jobs")
+    assert "not counted (no measured rate): test episodes of cadrl" in text
+
+
+def test_missing_bad_and_empty_inputs(tmp_path):
+    assert describe(predict([], EVAL, TRAIN), ["a"]) == "predicted wall time: nothing left to run"
+    assert "no measured rates on this host" in describe(
+        predict([JobCost("test", "sarl", 5, 1)], None, None), [])
+    assert load_rates(tmp_path / "none.json", tmp_path / "none2.json") == (None, None, [])
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="bad.json is unreadable"):
+        load_rates(bad, tmp_path / "none.json")
+    with pytest.raises(ValueError, match="no positive episode_ms"):
+        predict([], {"rows": [{"policy": "sarl", "n_humans": 5, "episode_ms": 0.0}]}, None)
+    with pytest.raises(ValueError, match="kind must be 'train' or 'test'"):
+        JobCost("sweep", "sarl", 5, 1)
+    with pytest.raises(ValueError, match="parallel must be an integer >= 1"):
+        JobCost("test", "sarl", 5, 1, parallel=0)
+
+
+def test_plan_prints_the_prediction_from_the_given_rates(tmp_path, capsys):
+    rates = tmp_path / "eval.json"
+    rates.write_text(json.dumps(EVAL))
+    args = ["plan", "study_test_noise", "scale=0.05", "study.results_dir=" + str(tmp_path / "r"),
+            "--eval-rates", str(rates), "--train-rates", str(tmp_path / "none.json")]
+    assert study.main(args) == 0
+    out = capsys.readouterr().out
+    # 30 settings of 5 trials at 15 humans, 3 s each, one per core (study.jobs)
+    jobs = study.plan("study_test_noise", ["scale=0.05"])
+    parallel = jobs[0].parallel
+    assert f"{30 * 5 * 3.0 / parallel / 60:.0f} min with the study's jobs at once" in out
+    assert "150 test episodes" in out
