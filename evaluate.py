@@ -31,7 +31,8 @@ def main(cfg: DictConfig) -> None:
     run_dir = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     summary = evaluate(setting_from_config(cfg), run_dir, workers=cfg.workers,
                        save_episodes=cfg.save_episodes, progress=cfg.progress,
-                       config=OmegaConf.to_container(cfg, resolve=True))
+                       config=OmegaConf.to_container(cfg, resolve=True),
+                       device=cfg.get("device", "cpu"))
     m = summary["metrics"]
     if m:
         log.info("%s: success %.2f, collision %.2f, timeout %.2f, time to goal %.2f s (%d eps)",

@@ -21,6 +21,7 @@ human_checkpoint: null # PATH of a learned crowd (train.py +experiment=learned_h
 learned_humans: []     # with human_policy=learned: the humans it drives ([human_0,human_3]); []: all
 env: {}                # any other socialzoo.envs.EnvConfig option; it overrides the groups,
                        # e.g. per-human models: '+env.human_model=[orca,sfm,hsfm,sfm,orca]'
+device: cpu            # cpu | cuda | cuda:N: a learned policy's network (the simulator stays on the CPU)
 workers: 2             # worker processes
 save_episodes: 0       # save the first N trials as GIF + trajectory figure
 progress: true

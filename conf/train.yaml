@@ -6,6 +6,7 @@
 #   python train.py il.episodes=20 il.epochs=2 train.episodes=50     # a short run
 #   python train.py resume=true hydra.run.dir=runs/train/<run>        # continue from last.pt
 #   python train.py human_policy=learned human_checkpoint=PATH        # among a learned crowd
+#   python train.py device=cuda                                       # the learner on the GPU
 defaults:
   - scenario: hs
   - human_model: hsfm
@@ -14,6 +15,7 @@ defaults:
 
 n_humans: ${policy.training_humans}   # CADRL: 1, SARL: 5 (from conf/policy/)
 seed: 0
+device: cpu            # cpu | cuda | cuda:N: networks, replay, losses (the simulator stays on the CPU)
 resume: false          # continue from <run dir>/checkpoints/last.pt (same options)
 human_policy: null     # null: scripted (the human_model) | learned: the crowd of human_checkpoint
 human_checkpoint: null # PATH of a learned crowd (train.py +experiment=learned_humans best.pt)

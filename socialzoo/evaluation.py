@@ -137,18 +137,27 @@ def setting_from_config(cfg: Any) -> EvalSetting:
                        policy_params=OmegaConf.to_container(cfg.policy.params, resolve=True))
 
 
-def check_run_options(workers: Any, save_episodes: Any, progress: Any) -> None:
-    """ValueError naming a bad ``workers`` / ``save_episodes`` / ``progress``."""
+def check_run_options(workers: Any, save_episodes: Any, progress: Any,
+                      device: Any = "cpu") -> None:
+    """ValueError naming a bad ``workers`` / ``save_episodes`` / ``progress`` / ``device``
+    (CUDA asked for where there is none included)."""
+    from socialzoo.devices import resolve_device
     from socialzoo.envs.config import strict_bool
 
+    resolve_device(device)
     for name, value, low in (("workers", workers, 1), ("save_episodes", save_episodes, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     strict_bool("progress", progress)
 
 
-def build(setting: EvalSetting):
-    """The env and the robot policy of a setting; fails fast on bad config."""
+def build(setting: EvalSetting, device: str = "cpu"):
+    """The env and the robot policy of a setting; fails fast on bad config.
+
+    ``device``: where a learned policy's network runs (:func:`socialzoo.devices.on_device`:
+    it takes and gives CPU tensors, so the policy is unchanged); baselines have none. The
+    env, the simulator and a learned crowd stay on the CPU."""
+    from socialzoo.devices import on_device
     from socialzoo.envs.parallel import SocialNavParallelEnv
     from socialzoo.policies import make_policy
 
@@ -157,6 +166,10 @@ def build(setting: EvalSetting):
     if setting.checkpoint is not None:
         options["checkpoint"] = setting.checkpoint
     policy = make_policy(setting.policy, **options)
+    from torch import nn
+
+    if isinstance(getattr(policy, "network", None), nn.Module):
+        policy.network = on_device(policy.network, device)
     if hasattr(policy, "bind"):  # learned policies may query the crowd's own motion model
         policy.bind(env.core)
     policy.reset(env.config)  # validates the policy against the env (action type, layout)
@@ -193,12 +206,12 @@ def run_episode(env, policy, seed: int,
 
 
 def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None,
-                save_episodes: int) -> list[dict[str, Any]]:
+                save_episodes: int, device: str = "cpu") -> list[dict[str, Any]]:
     """Worker task: run the given trial indices of one setting."""
     import torch
 
     torch.set_num_threads(1)  # one core per worker: the workers already use them all
-    env, policy = build(setting)
+    env, policy = build(setting, device)
     prefix = {**setting.row_prefix(), **policy.training_setting()}
     rows = []
     for trial in trials:
@@ -325,7 +338,7 @@ def _shutdown_pool() -> None:
 
 def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
              save_episodes: int = 0, progress: bool = True, chunk: int = 5,
-             config: Mapping[str, Any] | None = None) -> dict[str, Any]:
+             config: Mapping[str, Any] | None = None, device: str = "cpu") -> dict[str, Any]:
     """Run (or finish) the trials of ``setting``; write and return the summary.
 
     Args:
@@ -340,12 +353,15 @@ def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
         config: the resolved ``evaluate.py`` config: written to ``config.yaml`` once the
             directory checks out, and what a directory written before identity records
             is checked against.
+        device: where a learned policy's network runs ("cpu", "cuda", "cuda:N"; checked
+            before anything runs). Not part of the setting: the same trials on any device
+            (to float round-off).
     """
-    check_run_options(workers, save_episodes, progress)
+    check_run_options(workers, save_episodes, progress, device)
     run_dir = Path(run_dir)
     with run_lock(run_dir):
         return _evaluate_locked(setting, run_dir, workers, save_episodes, progress, chunk,
-                                config)
+                                config, str(device))
 
 
 def _legacy_problems(setting: EvalSetting, run_dir: Path,
@@ -387,9 +403,9 @@ def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIden
 
 
 def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_episodes: int,
-                     progress: bool, chunk: int,
-                     config: Mapping[str, Any] | None) -> dict[str, Any]:
-    env, _ = build(setting)  # fail fast, before any episode runs
+                     progress: bool, chunk: int, config: Mapping[str, Any] | None,
+                     device: str = "cpu") -> dict[str, Any]:
+    env, _ = build(setting, device)  # fail fast, before any episode runs
     from socialzoo.envs.core import check_layouts
 
     check_layouts(env.config, (setting.seed_offset + k for k in range(setting.trials)),
@@ -421,10 +437,10 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
     try:
         if workers <= 1:
             results: Iterable[list[dict]] = (
-                _run_trials(setting, t, episode_dir, save_episodes) for t in tasks)
+                _run_trials(setting, t, episode_dir, save_episodes, device) for t in tasks)
         else:
             pool = _pool(workers)
-            pending = [pool.submit(_run_trials, setting, t, episode_dir, save_episodes)
+            pending = [pool.submit(_run_trials, setting, t, episode_dir, save_episodes, device)
                        for t in tasks]
             results = (f.result() for f in futures.as_completed(pending))
         for new_rows in results:

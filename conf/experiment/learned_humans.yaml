@@ -6,6 +6,7 @@
 #   python train.py +experiment=learned_humans mappo.critic=ippo human_model=sfm
 #   python train.py +experiment=learned_humans env.robot=true mappo.robot_policy=orca   # with a robot
 #   python train.py +experiment=learned_humans mappo.iterations=5 mappo.eval_episodes=4  # smoke run
+#   python train.py +experiment=learned_humans device=cuda                 # actor, critic, PPO on the GPU
 #   python train.py +experiment=learned_humans resume=true hydra.run.dir=runs/train/<run>
 # The run dir's checkpoints/best.pt drives a crowd anywhere (evaluate.py, train.py, the env):
 #   human_policy=learned human_checkpoint=PATH [learned_humans=[human_0,human_3]]

@@ -13,6 +13,9 @@ Keys (float32 observations, as laid out in :mod:`socialzoo.envs.core`):
 discrete action set), ``"reward"`` [B, 1], ``"done"``/``"terminated"``/``"truncated"``
 [B, 1], plus ``"min_distance"`` [B, 1] (closest surface distance over the step's substeps,
 m) and ``"outcome"`` [B, 1] (0 running, 1 success, 2 collision, 3 timeout).
+
+``device`` ("cpu" by default, "cuda" / "cuda:N" when asked for) is where the env hands out
+its tensors and reads its actions from; the simulator itself stays on the CPU (numba).
 """
 
 from __future__ import annotations
@@ -32,11 +35,18 @@ class SocialNavBatchEnv(EnvBase):
     """B independent social-navigation episodes for the robot, crowd scripted."""
 
     def __init__(self, config: EnvConfig | None = None, batch_size: int = 8, seed: int = 0,
-                 **options) -> None:
+                 device: str | torch.device = "cpu", **options) -> None:
+        """``config`` or keyword env options (:class:`EnvConfig`'s), ``batch_size`` B
+        episodes, slot b first seeded ``seed + b``; ``device``: where the tensors go
+        (ValueError naming a malformed value, or CUDA where there is none)."""
+        from socialzoo.devices import resolve_device
+
+        device = resolve_device(device)
         if config is not None and options:
-            raise ValueError("pass either an EnvConfig or keyword options, not both")
+            raise ValueError(f"pass either an EnvConfig or keyword env options, not both "
+                             f"(got an EnvConfig and {sorted(options)})")
         config = config if config is not None else EnvConfig.from_kwargs(**options)
-        super().__init__(batch_size=torch.Size([batch_size]))
+        super().__init__(batch_size=torch.Size([batch_size]), device=device)
         self.config = config
         self.core = SocialNavCore(config, batch_size=batch_size)
         b, n = batch_size, config.n_humans
@@ -95,7 +105,8 @@ class SocialNavBatchEnv(EnvBase):
         done = torch.zeros(b, 1, dtype=torch.bool)
         obs = self._observation(np.zeros(b, np.int64), np.full(b, np.inf))
         return TensorDict({**obs, "done": done, "terminated": done.clone(),
-                           "truncated": done.clone()}, batch_size=self.batch_size)
+                           "truncated": done.clone()}, batch_size=self.batch_size,
+                          device=self.device)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().cpu().numpy()
@@ -108,4 +119,4 @@ class SocialNavBatchEnv(EnvBase):
             **self._observation(result.outcome, result.min_distance),
             "reward": torch.as_tensor(result.reward, dtype=torch.float32).unsqueeze(-1),
             "done": terminated | truncated, "terminated": terminated, "truncated": truncated,
-        }, batch_size=self.batch_size)
+        }, batch_size=self.batch_size, device=self.device)

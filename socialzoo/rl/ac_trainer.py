@@ -69,7 +69,7 @@ class ActorCriticTrainer(RunBase):
         torch.manual_seed(settings.seed)
         self.network = build_network(settings.network_spec())
         self.learner = ActorCriticLearner(self.network, settings.env, settings.ac,
-                                          seed=settings.seed)
+                                          seed=settings.seed, device=settings.device)
         self.episode = 0
         self.best_return = -math.inf
         self.best_episode: int | None = None
@@ -218,7 +218,8 @@ class ActorCriticTrainer(RunBase):
         best = load_checkpoint(self.ckpt_dir / "best.pt")
         net = build_network(self.s.network_spec())
         net.load_state_dict(best["weights"])
-        tester = ActorCriticLearner(net, self.s.env, self.s.ac, seed=self.s.seed)
+        tester = ActorCriticLearner(net, self.s.env, self.s.ac, seed=self.s.seed,
+                                    device=self.s.device)
         rollout = tester.collect(range(n), phase="test", greedy=True)
         return {"checkpoint": "best.pt", "checkpoint_episode": best["episode"],
                 **summarize(rollout.episodes)}

@@ -221,10 +221,16 @@ class ActorCriticLearner:
             it with ``action_type="continuous"``).
         settings: PPO / GAE hyperparameters.
         seed: run seed (episode seeds and sampling streams, minibatch order).
+        device: where the network, Adam and the loss live ("cpu", "cuda", "cuda:N"); the
+            rollouts step on the CPU and sample their actions there, so they are the same
+            episodes on every device (to float round-off of the network).
     """
 
     def __init__(self, network: LSTMRLActorCritic, config: EnvConfig,
-                 settings: ActorCriticSettings | None = None, seed: int = 0) -> None:
+                 settings: ActorCriticSettings | None = None, seed: int = 0,
+                 device: str | torch.device = "cpu") -> None:
+        from socialzoo.devices import resolve_device
+
         if not isinstance(network, LSTMRLActorCritic):
             raise ValueError(f"the actor-critic learner trains an LSTMRLActorCritic, got "
                              f"{type(network).__name__}")
@@ -236,7 +242,8 @@ class ActorCriticLearner:
                              f"has {network.n_actions}")
         self.settings = settings or ActorCriticSettings()
         self.settings.validate()
-        self.network = network
+        self.device = resolve_device(device)
+        self.network = network.to(self.device)
         self.config = config
         self.rollout_config = config.replace(action_type="continuous", render_mode=None)
         self.seed = int(seed)
@@ -261,7 +268,7 @@ class ActorCriticLearner:
     def imitation_losses(self, data: TensorDict) -> dict[str, float]:
         """Mean value MSE and policy cross-entropy (nats) over imitation data."""
         with torch.no_grad():
-            value_loss, policy_loss = self._imitation_terms(data)
+            value_loss, policy_loss = self._imitation_terms(self._to_device(data))
         return {"loss_value": float(value_loss), "loss_policy": float(policy_loss)}
 
     def _imitation_terms(self, batch: TensorDict) -> tuple[torch.Tensor, torch.Tensor]:
@@ -293,7 +300,7 @@ class ActorCriticLearner:
             order = torch.randperm(n, generator=self.generator)
             totals, count = [0.0, 0.0], 0
             for start in range(0, n, batch_size):
-                batch = data[order[start:start + batch_size]]
+                batch = self._to_device(data[order[start:start + batch_size]])
                 value_loss, policy_loss = self._imitation_terms(batch)
                 optimizer.zero_grad()
                 (value_loss + policy_loss).backward()
@@ -349,7 +356,8 @@ class ActorCriticLearner:
         self.network.eval()
         while any(o >= 0 for o in owner):
             with torch.no_grad():
-                logits, _ = self.network(states)
+                logits, _ = self.network(self._to_device(states))
+            logits = logits.cpu()  # actions are sampled on the CPU, beside the simulator
             log_probs = torch.log_softmax(logits, dim=-1)
             if greedy:
                 actions = torch.argmax(logits, dim=-1).numpy()
@@ -431,7 +439,7 @@ class ActorCriticLearner:
         data = batch.data if isinstance(batch, Rollout) else batch
         if data.shape[0] < 2:
             raise ValueError(f"a PPO update needs at least 2 transitions, got {data.shape[0]}")
-        data = data.clone(False)
+        data = self._to_device(data.clone(False))
         s = self.settings
         self.network.train()
         with torch.no_grad():
@@ -444,7 +452,7 @@ class ActorCriticLearner:
         for _ in range(s.epochs):
             order = torch.randperm(n, generator=self.generator)
             for index in order.tensor_split(chunks):
-                out = self.loss(data[index])
+                out = self.loss(data[self._to_device(index)])
                 total = out["loss_objective"] + out["loss_critic"]
                 if "loss_entropy" in out.keys():
                     total = total + out["loss_entropy"]
@@ -459,12 +467,19 @@ class ActorCriticLearner:
                 count += 1
         return {**{k: v / count for k, v in sums.items()}, "minibatches": float(count)}
 
+    def _to_device(self, value):
+        """A tensor / TensorDict on the learner's device (itself on the CPU)."""
+        return value if self.device.type == "cpu" else value.to(self.device)
+
     # -- state ---------------------------------------------------------------------------
 
     def state_dict(self) -> dict:
-        """Network weights, Adam state, minibatch generator and settings (plain values)."""
-        return {"network": {k: v.clone() for k, v in self.network.state_dict().items()},
-                "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+        """Network weights, Adam state, minibatch generator and settings (plain values, CPU
+        tensors)."""
+        from socialzoo.devices import cpu_copy
+
+        return {"network": cpu_copy(dict(self.network.state_dict())),
+                "optimizer": cpu_copy(copy.deepcopy(self.optimizer.state_dict())),
                 "generator": self.generator.get_state(),
                 "settings": dataclasses.asdict(self.settings), "seed": self.seed}
 

@@ -318,5 +318,7 @@ class ProcessCollector:
 
 
 def flat_weights(network: nn.Module) -> torch.Tensor:
-    """A detached copy of the network's parameters as one vector (what collectors get)."""
-    return parameters_to_vector([p.detach() for p in network.parameters()]).clone()
+    """A detached CPU copy of the network's parameters as one vector (what collectors, which
+    act on the CPU beside the simulator, get)."""
+    vector = parameters_to_vector([p.detach() for p in network.parameters()])
+    return vector.clone() if vector.device.type == "cpu" else vector.cpu()

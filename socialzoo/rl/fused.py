@@ -55,8 +55,9 @@ class SARLLossGrad:
         self._ones: torch.Tensor | None = None
 
     def _ones_of(self, n: int, like: torch.Tensor) -> torch.Tensor:
-        if self._ones is None or self._ones.shape[0] < n or self._ones.dtype != like.dtype:
-            self._ones = torch.ones(max(n, 1), dtype=like.dtype)
+        if self._ones is None or self._ones.shape[0] < n or self._ones.dtype != like.dtype \
+                or self._ones.device != like.device:
+            self._ones = torch.ones(max(n, 1), dtype=like.dtype, device=like.device)
         return self._ones[:n]
 
     @torch.no_grad()

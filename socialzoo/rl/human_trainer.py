@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from torchrl.collectors import Collector
 
+from socialzoo.devices import cpu_copy, resolve_device
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.io import atomic_write_text
@@ -87,6 +88,9 @@ class HumanTrainSettings:
         checkpoint_interval: iterations between ``last.pt`` writes.
         eval_episodes: greedy episodes of ``best.pt`` in the final evaluation.
         threads: torch threads.
+        device: where actor, critic, Adam, the loss and the collected batches live ("cpu",
+            "cuda", "cuda:N"); the crowds step on the CPU, and the final evaluation (the
+            deterministic actor beside the simulator) runs there too.
     """
 
     env: EnvConfig
@@ -111,13 +115,14 @@ class HumanTrainSettings:
     checkpoint_interval: int = 10
     eval_episodes: int = 100
     threads: int = 1
+    device: str = "cpu"
 
     def identity(self) -> RunIdentity:
         """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
-        every env field and every option but the torch threads; the iterations and the
-        final evaluation's size are its extent."""
+        every env field and every option but the torch threads and the device; the
+        iterations and the final evaluation's size are its extent."""
         fields = {k: v for k, v in dataclasses.asdict(self).items()
-                  if k not in ("env", "iterations", "eval_episodes", "threads")}
+                  if k not in ("env", "iterations", "eval_episodes", "threads", "device")}
         fields = {f"mappo.{k}" if k != "seed" else k: v for k, v in fields.items()}
         return RunIdentity("learned_humans", {**fields, **env_fields(self.env)},
                            {"iterations": self.iterations,
@@ -130,6 +135,9 @@ class HumanTrainSettings:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         check_field_types(self, "mappo.")
+        from socialzoo.devices import resolve_device
+
+        resolve_device(self.device)
         if isinstance(self.hidden, str) or not isinstance(self.hidden, Sequence) \
                 or not self.hidden or any(isinstance(h, bool) or not isinstance(h, int)
                                           or h < 1 for h in self.hidden):
@@ -184,8 +192,12 @@ class HumanTrainer:
         s = settings
         self.n_agents = s.env.n_humans
         torch.manual_seed(s.seed)
+        self.device = resolve_device(s.device)
         self.actor = build_actor(self.n_agents, s.n_neighbors, s.hidden)
         self.critic = build_critic(self.n_agents, s.n_neighbors, s.hidden, s.critic)
+        if self.device.type != "cpu":  # initialised on the CPU: the same weights anywhere
+            self.actor.to(self.device)
+            self.critic.to(self.device)
         self.loss = build_loss(self.actor, self.critic, gamma=s.gamma, lmbda=s.gae_lambda,
                                clip_epsilon=s.clip_epsilon, entropy_coeff=s.entropy_coeff,
                                critic_coeff=s.critic_coeff)
@@ -214,12 +226,15 @@ class HumanTrainer:
         }
         if training:
             payload["training"] = {
-                "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
-                "optimizer": self.optim.state_dict(), "iteration": self.iteration,
+                "actor": cpu_copy(dict(self.actor.state_dict())),
+                "critic": cpu_copy(dict(self.critic.state_dict())),
+                "optimizer": cpu_copy(self.optim.state_dict()), "iteration": self.iteration,
                 "frames": self.frames, "best": list(self.best), "history": self.history,
                 "torch_rng": torch.get_rng_state(),
                 "wall_time_s": self.wall_time + time.perf_counter() - self._segment_start,
             }
+            if self.device.type == "cuda":  # the actor samples its actions there
+                payload["training"]["cuda_rng"] = torch.cuda.get_rng_state(self.device)
         save_human_checkpoint(path, self._actor_mlp().state_dict(),
                               n_neighbors=self.s.n_neighbors, hidden=self.s.hidden,
                               n_agents=self.n_agents, payload=payload)
@@ -255,6 +270,8 @@ class HumanTrainer:
         self.history = list(state["history"])
         self.wall_time = float(state.get("wall_time_s", 0.0))
         torch.set_rng_state(state["torch_rng"])
+        if self.device.type == "cuda" and state.get("cuda_rng") is not None:
+            torch.cuda.set_rng_state(state["cuda_rng"], self.device)
         self._rewrite_csv()  # drop rows logged after the checkpoint (they are redone)
 
     # -- training ---------------------------------------------------------------------------
@@ -319,9 +336,12 @@ class HumanTrainer:
         frames = s.n_envs * s.steps_per_batch
         remaining = s.iterations - self.iteration
         if remaining > 0:
+            devices = {} if self.device.type == "cpu" else {
+                "env_device": "cpu", "policy_device": self.device,
+                "storing_device": self.device}  # the crowds step on the CPU
             collector = Collector(env, self.actor, frames_per_batch=frames,
                                   total_frames=frames * remaining,
-                                  auto_register_policy_transforms=False)
+                                  auto_register_policy_transforms=False, **devices)
             returns = torch.zeros(s.n_envs, self.n_agents)
             recent: deque = deque(maxlen=max(50, s.n_envs))
             last = time.perf_counter()
@@ -365,10 +385,10 @@ class HumanTrainer:
     def _statistics(self, batch, returns: torch.Tensor, recent: deque) -> dict[str, float]:
         """Per-iteration numbers; ``returns`` [B, N] carries the running episode returns
         across batches and ``recent`` the last finished episodes (success, arrival, return)."""
-        reward = batch.get(("next", "human", "reward"))[..., 0]  # [B, T, N]
-        done = batch.get(("next", "done"))[..., 0]  # [B, T]
-        success = batch.get(("next", "human", "success"))[..., 0]
-        arrived = batch.get(("next", "human", "arrived"))[..., 0]
+        reward = batch.get(("next", "human", "reward"))[..., 0].cpu()  # [B, T, N]
+        done = batch.get(("next", "done"))[..., 0].cpu()  # [B, T]
+        success = batch.get(("next", "human", "success"))[..., 0].cpu()
+        arrived = batch.get(("next", "human", "arrived"))[..., 0].cpu()
         for t in range(reward.shape[1]):  # over time only: vectorised over envs and humans
             returns += reward[:, t]
             ended = done[:, t]
@@ -392,7 +412,9 @@ class HumanTrainer:
         totals = {"loss_objective": 0.0, "loss_critic": 0.0, "entropy": 0.0}
         count = 0
         for _ in range(s.epochs):
-            order = torch.randperm(n)
+            order = torch.randperm(n)  # on the CPU's generator, whatever the device
+            if self.device.type != "cpu":
+                order = order.to(self.device)
             for i in range(0, n - size + 1, size):
                 out = self.loss(flat[order[i:i + size]])
                 total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
@@ -486,13 +508,15 @@ def settings_from_config(cfg) -> HumanTrainSettings:
         "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
         "n_humans": cfg.n_humans, **env_options, **top_level_env_options(cfg)})
     options = OmegaConf.to_container(cfg.mappo, resolve=True)
-    known = {f.name for f in dataclasses.fields(HumanTrainSettings)} - {"env", "seed"}
+    known = {f.name for f in dataclasses.fields(HumanTrainSettings)} - {"env", "seed", "device"}
     unknown = sorted(set(options) - known)
     if unknown:
-        raise ValueError(f"unknown mappo option(s) {unknown}; valid: {sorted(known)}")
+        hint = " (the device is the top-level device=...)" if "device" in unknown else ""
+        raise ValueError(f"unknown mappo option(s) {unknown}; valid: {sorted(known)}{hint}")
     if isinstance(options.get("hidden"), list):
         options["hidden"] = tuple(options["hidden"])
-    settings = HumanTrainSettings(env=env, seed=cfg.seed, **options)
+    settings = HumanTrainSettings(env=env, seed=cfg.seed, device=cfg.get("device", "cpu"),
+                                  **options)
     settings.validate()
     return settings
 

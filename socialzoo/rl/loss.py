@@ -66,12 +66,14 @@ class ValueLoss(LossModule):
         return reward + self.discount * (~terminal).to(reward.dtype) * bootstrap
 
     def episode_targets(self, states: torch.Tensor, rewards: np.ndarray) -> torch.Tensor:
-        """At-insert targets [T, 1] of one episode (states [T, N, 13], rewards [T])."""
+        """At-insert targets [T, 1] of one episode (states [T, N, 13], rewards [T]), on the
+        CPU (the target network's forward pass runs on its own device)."""
         rewards_t = torch.as_tensor(np.asarray(rewards), dtype=torch.float64)
         target = rewards_t.clone()
         if states.shape[0] > 1:
+            device = next(self.target_network.parameters()).device
             with torch.no_grad():
-                nxt = self.target_network(states[1:])[:, 0].double()
+                nxt = self.target_network(states[1:].to(device))[:, 0].double().cpu()
             target[:-1] += self.discount * nxt
         return target.to(torch.float32).unsqueeze(-1)
 

@@ -11,6 +11,9 @@ Batches are drawn uniformly with replacement from the whole memory by a dedicate
 ``torch.Generator`` (saved in checkpoints); all the batches of one learning episode are
 drawn at once (nothing enters memory during them, so this is the same distribution as
 drawing them one by one) and gathered from the storage in one call.
+
+The storage lives on ``device`` (the learner's); the sampling generator stays on the CPU,
+so the batches drawn are the same on every device.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ class ValueMemory:
     """Ring memory over a torchrl ``ReplayBuffer`` (``LazyTensorStorage``)."""
 
     def __init__(self, capacity: int = 100_000, targets: str = "at_insert",
-                 generator: torch.Generator | None = None) -> None:
+                 generator: torch.Generator | None = None,
+                 device: str | torch.device = "cpu") -> None:
         if targets not in TARGET_MODES:
             raise ValueError(f"targets must be one of {TARGET_MODES}, got {targets!r}")
         if capacity < 1:
@@ -34,8 +38,12 @@ class ValueMemory:
         self.capacity = int(capacity)
         self.targets = targets
         self.generator = generator if generator is not None else torch.Generator()
-        self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.capacity),
-                                   sampler=RandomSampler())
+        self.device = torch.device(device)
+        self.buffer = self._new_buffer()
+
+    def _new_buffer(self) -> ReplayBuffer:
+        return ReplayBuffer(storage=LazyTensorStorage(self.capacity, device=self.device),
+                            sampler=RandomSampler())
 
     def __len__(self) -> int:
         return len(self.buffer)
@@ -43,6 +51,8 @@ class ValueMemory:
     def extend(self, data: TensorDict) -> None:
         """Append entries (a TensorDict with batch size [T]) in order."""
         if data.batch_size[0] > 0:
+            if self.device.type != "cpu":
+                data = data.to(self.device)
             self.buffer.extend(data)
 
     def sample(self, n_batches: int, batch_size: int) -> TensorDict:
@@ -56,6 +66,8 @@ class ValueMemory:
         """The entries at ``index`` (one ``index_select`` per field of the storage; the
         storage's generic ``get`` does the same in about three times the time)."""
         storage = getattr(self.buffer.storage, "_storage", None)
+        if self.device.type != "cpu":
+            index = index.to(self.device)
         if isinstance(storage, TensorDictBase) and storage.batch_size[0] >= len(self):
             return TensorDict({k: v.index_select(0, index)
                                for k, v in storage.items(include_nested=True, leaves_only=True)},
@@ -72,7 +84,9 @@ class ValueMemory:
 
     def state_dict(self) -> dict:
         n = len(self)
-        data = self.buffer.storage.get(torch.arange(n)) if n else None
+        data = self.buffer.storage.get(torch.arange(n, device=self.device)) if n else None
+        if data is not None and self.device.type != "cpu":
+            data = data.cpu()  # checkpoints hold CPU tensors: they load on any machine
         writer = self.buffer._writer.state_dict()
         return {"capacity": self.capacity, "targets": self.targets, "length": n,
                 "data": None if data is None else data.to_dict(),
@@ -83,8 +97,7 @@ class ValueMemory:
         if state["capacity"] != self.capacity or state["targets"] != self.targets:
             raise ValueError(f"memory checkpoint has capacity {state['capacity']} / targets "
                              f"{state['targets']!r}, this run {self.capacity} / {self.targets!r}")
-        self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.capacity),
-                                   sampler=RandomSampler())
+        self.buffer = self._new_buffer()
         if state["length"]:
             data = TensorDict(state["data"], batch_size=[state["length"]])
             self.buffer.extend(data)

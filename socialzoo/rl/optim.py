@@ -25,10 +25,10 @@ class FlatSGD:
         self.momentum = float(momentum)
         params = [p for p in module.parameters() if p.requires_grad]
         total = sum(p.numel() for p in params)
-        dtype = params[0].dtype
-        self.flat = torch.zeros(total, dtype=dtype)
-        self.grad = torch.zeros(total, dtype=dtype)
-        self.buffer = torch.zeros(total, dtype=dtype)
+        dtype, device = params[0].dtype, params[0].device
+        self.flat = torch.zeros(total, dtype=dtype, device=device)
+        self.grad = torch.zeros(total, dtype=dtype, device=device)
+        self.buffer = torch.zeros(total, dtype=dtype, device=device)
         self.started = False
         offset = 0
         with torch.no_grad():
@@ -57,7 +57,8 @@ class FlatSGD:
 
     def state_dict(self) -> dict:
         return {"lr": self.lr, "momentum": self.momentum, "started": self.started,
-                "buffer": self.buffer.clone()}
+                "buffer": self.buffer.clone() if self.buffer.device.type == "cpu"
+                else self.buffer.cpu()}
 
     def load_state_dict(self, state: dict) -> None:
         if state["buffer"].shape != self.buffer.shape:

@@ -46,6 +46,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from socialzoo.devices import cpu_copy, resolve_device
 from socialzoo.envs.config import EnvConfig
 from socialzoo.io import atomic_write_text
 from socialzoo.machine import StealMeter
@@ -130,6 +131,10 @@ class TrainSettings:
     ac: ActorCriticSettings = field(default_factory=ActorCriticSettings)
     final_eval_episodes: int = 100
     max_training_humans: int | None = None
+    #: Where the network, its optimizer, the replay memory and the loss live: "cpu",
+    #: "cuda" or "cuda:N" (the simulator and the collectors stay on the CPU). Not part of
+    #: the run's identity.
+    device: str = "cpu"
 
     def validate(self) -> None:
         """ValueError naming the first bad option (types first: a string where a number or
@@ -137,6 +142,7 @@ class TrainSettings:
         for section, obj in (("", self), ("il.", self.il), ("train.", self.train),
                              ("ac.", self.ac)):
             check_field_types(obj, section)
+        resolve_device(self.device)
         if self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if self.final_eval_episodes < 0:
@@ -203,7 +209,7 @@ class TrainSettings:
     def identity(self) -> RunIdentity:
         """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
         policy, network, seed, every env field and the schedule (the imitation warm
-        start by its content hash); not the lockstep batch sizes or threads. The RL
+        start by its content hash); not the lockstep batch sizes, threads or device. The RL
         episodes and the final evaluation's size are its extent (a longer schedule
         continues the same run; the final evaluation is redone by every session)."""
         il = dataclasses.asdict(self.il)
@@ -260,7 +266,8 @@ def settings_from_config(cfg: Any) -> TrainSettings:
                          env=env, seed=cfg.seed, il=sections["il"],
                          train=sections["train"], ac=sections["ac"],
                          final_eval_episodes=cfg.final_eval_episodes,
-                         max_training_humans=cfg.policy.get("max_training_humans"))
+                         max_training_humans=cfg.policy.get("max_training_humans"),
+                         device=cfg.get("device", "cpu"))
 
 
 def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIdentity, list]:
@@ -556,7 +563,7 @@ class RunBase(abc.ABC):
         identity = self.s.identity()
         return {"policy": self.s.policy, "network": self.s.network_spec(),
                 "identity": {"hash": identity.hash, "fields": dict(identity.fields)},
-                "weights": {k: v.clone() for k, v in self.network.state_dict().items()},
+                "weights": cpu_copy(dict(self.network.state_dict())),
                 "env": _plain(dataclasses.asdict(self.s.env)), "config": self.config,
                 "episode": self.episode, "validation": self.last_validation,
                 "training": None}
@@ -587,10 +594,11 @@ class Trainer(RunBase):
                                           "rl_update": 0.0, "rl_other": 0.0}
         torch.set_num_threads(settings.train.threads)
         torch.manual_seed(settings.seed)
-        self.network = build_network(settings.network_spec())
+        self.device = resolve_device(settings.device)
+        self.network = build_network(settings.network_spec()).to(self.device)
         self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets)
         self.memory = ValueMemory(settings.train.capacity, settings.train.targets,
-                                  torch.Generator().manual_seed(settings.seed))
+                                  torch.Generator().manual_seed(settings.seed), self.device)
         self.optimizer: FlatSGD | None = None
         self.episode = 0
         self.best_return = -math.inf
@@ -640,8 +648,7 @@ class Trainer(RunBase):
         if training:
             payload["training"] = {
                 "optimizer": self.optimizer.state_dict() if self.optimizer else None,
-                "target_weights": {k: v.clone()
-                                   for k, v in self.loss.target_network.state_dict().items()},
+                "target_weights": cpu_copy(dict(self.loss.target_network.state_dict())),
                 "memory": self.memory.state_dict(),
                 "inflight": self.inflight,
                 "pending_validations": {int(k): v for k, v in self.pending_val.items()},
@@ -735,7 +742,7 @@ class Trainer(RunBase):
             return math.nan
         data = self.memory.sample(t.batches_per_episode, t.batch_size)
         states = data["state"]
-        total = torch.zeros((), dtype=torch.float64)
+        total = torch.zeros((), dtype=torch.float64, device=self.device)
         opt, loss_fn = self.optimizer, self.loss
         if t.targets == "at_insert":
             values = data["value"]
