@@ -1,0 +1,30 @@
+"""The environment's behaviour fingerprints equal the committed reference
+(benchmarks/env_hash.py; a change that alters behaviour on purpose rewrites
+tests/data/env_hashes.json in its own commit)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("env_hash", ROOT / "benchmarks" / "env_hash.py")
+env_hash = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(env_hash)
+
+
+def test_fingerprints_equal_the_reference():
+    reference = json.loads(env_hash.REFERENCE.read_text())
+    current = env_hash.fingerprints()
+    assert env_hash.compare(current, reference["hashes"]) == []
+    assert env_hash.total(current) == reference["total"]
+
+
+def test_a_changed_behaviour_or_configuration_is_caught():
+    options = {"human_model": "sfm", "scenario": "cc", "n_humans": 2}
+    base = env_hash.parallel_fingerprint(options)
+    assert env_hash.parallel_fingerprint(options) == base  # deterministic
+    pushed = env_hash.parallel_fingerprint({**options, "human_model_params": {"A": 2.1}})
+    assert pushed != base
+    assert env_hash.compare({"a": base, "b": "x"}, {"a": pushed, "c": "y"}) == ["a", "b", "c"]
