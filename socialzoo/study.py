@@ -1051,11 +1051,9 @@ def read_episode_archives(folder: str | os.PathLike) -> list[dict[str, Any]]:
 
 def is_committed_report(folder: str | os.PathLike) -> bool:
     """Whether ``folder`` is a written report (``study_table.csv``, optionally
-    ``episodes/``, or only a ``training_table.csv``: the training runs of a study whose
-    test blocks are rerun) rather than a tree of run directories."""
+    ``episodes/``) rather than a tree of run directories."""
     folder = Path(folder)
-    return ((folder / "study_table.csv").is_file()
-            or (folder / "training_table.csv").is_file()) and \
+    return (folder / "study_table.csv").is_file() and \
         next(folder.rglob("summary.json"), None) is None
 
 
@@ -1220,8 +1218,7 @@ def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict
         for raw in _raw_episodes(Path(row["run_dir"]) / "episodes.csv", row["trials"])[1]:
             episodes.append(parse_episode({"run_dir": row["run_dir"], **raw}))
     for folder in committed:
-        if (folder / "study_table.csv").is_file():
-            tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
+        tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
         if (folder / "training_table.csv").is_file():
             trains += read_table(folder / "training_table.csv")
         episodes += read_episode_archives(folder / EPISODE_ARCHIVE)
@@ -1231,7 +1228,8 @@ def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict
 def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
            out_dir: str | os.PathLike | None = None, pdf: bool = False,
            figures: bool = True, cards: Sequence[str | os.PathLike] = (),
-           documents: Sequence[str | os.PathLike] = ()) -> Report:
+           documents: Sequence[str | os.PathLike] = (),
+           training_tables: Sequence[str | os.PathLike] = ()) -> Report:
     """Collect every run below ``runs_dirs`` into ``study_table.csv`` and the per-episode
     archives (``episodes/<run>.csv.gz``), check the study's findings against the episodes
     (``findings.md`` / ``findings.json``) and draw the figures.
@@ -1251,6 +1249,9 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
             test table of their run (:func:`update_cards`).
         documents: Markdown files whose generated blocks are rewritten
             (:func:`update_documents`).
+        training_tables: ``training_table.csv`` files of earlier reports whose training
+            runs join the report (test blocks rerun against shipped policies, whose
+            training runs are not kept).
     """
     from socialzoo.metrics import METRIC_NAMES
 
@@ -1259,6 +1260,10 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
     if not runs_dirs:
         raise ValueError("report needs at least one runs directory")
     tests, trains, episodes, from_runs = _load(runs_dirs)
+    for path in training_tables:
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"training table {path} does not exist")
+        trains += read_table(path)
     if not tests and not trains:
         raise ValueError(f"no evaluate or train runs (summary.json) below "
                          f"{[str(d) for d in runs_dirs]}")
@@ -1351,6 +1356,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                                "test table of their run")
     p_report.add_argument("--docs", nargs="+", default=[], metavar="FILE",
                           help="Markdown files whose generated blocks are rewritten")
+    p_report.add_argument("--training-table", nargs="+", default=[], metavar="CSV",
+                          dest="training_tables",
+                          help="training_table.csv of an earlier report: its training "
+                               "runs join this one (tests rerun against shipped policies)")
     p_ship = sub.add_parser("ship", help="copy finished runs' best.pt with a model card each")
     p_ship.add_argument("runs", nargs="+", help="train run directories (or folders of them)")
     p_ship.add_argument("--out", required=True, help="destination, one sub-folder per run")
@@ -1388,7 +1397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             result = report(args.runs_dirs, args.out, pdf=args.pdf,
                             figures=not args.no_figures, cards=args.cards,
-                            documents=args.docs)
+                            documents=args.docs, training_tables=args.training_tables)
             print(result.table)
             if result.training_table is not None:
                 print(result.training_table)

@@ -139,18 +139,20 @@ def test_documents_need_their_generated_blocks(tmp_path):
         study.replace_block(page.read_text(), "findings", "x\n")
 
 
-def test_a_folder_with_only_the_training_table_feeds_a_rerun_of_the_tests(tmp_path):
+
+def test_training_tables_of_an_earlier_report_join_a_rerun_of_the_tests(tmp_path):
     """Test blocks rerun against shipped policies: the trainings come from the committed
     training_table.csv (the runs themselves are not kept), the tests from the new runs."""
-    train = tmp_path / "train"
-    train.mkdir()
-    assert not study.is_committed_report(train)  # empty: neither table
-    (train / "training_table.csv").write_text(
-        "run_dir,policy,wall_s\nruns/sarl_cc_sfm_n5_s0,sarl,60.0\n")
-    assert study.is_committed_report(train)
-    tests, trains, episodes, from_runs = study._load([train])
-    assert tests == [] and episodes == [] and not from_runs
-    assert [(t["policy"], t["wall_s"]) for t in trains] == [("sarl", "60.0")]
-    (train / "run").mkdir()
-    (train / "run" / "summary.json").write_text("{}")
-    assert not study.is_committed_report(train)  # a run below it: a runs tree
+    table = tmp_path / "training_table.csv"
+    table.write_text("run_dir,policy,wall_s\nruns/sarl_cc_sfm_n5_s0,sarl,60.0\n")
+    empty = tmp_path / "runs"
+    empty.mkdir()
+    out = tmp_path / "out"
+    result = study.report([empty], out, figures=False, training_tables=[table])
+    assert result.rows == [] and result.training_table == out / "training_table.csv"
+    assert [(r["policy"], r["wall_s"]) for r in study.read_table(result.training_table)] == \
+        [("sarl", "60.0")]
+    with pytest.raises(FileNotFoundError, match="training table .*missing.csv does not"):
+        study.report([empty], out, figures=False, training_tables=[tmp_path / "missing.csv"])
+    with pytest.raises(ValueError, match="no evaluate or train runs"):
+        study.report([empty], out, figures=False)
