@@ -32,7 +32,7 @@ def main(cfg: DictConfig) -> None:
     summary = evaluate(setting_from_config(cfg), run_dir, workers=cfg.workers,
                        save_episodes=cfg.save_episodes, progress=cfg.progress,
                        config=OmegaConf.to_container(cfg, resolve=True),
-                       device=cfg.get("device", "cpu"))
+                       device=cfg.get("device", "cpu"), batch_size=cfg.batch_size)
     m = summary["metrics"]
     if m:
         log.info("%s: success %.2f, collision %.2f, timeout %.2f, time to goal %.2f s (%d eps)",

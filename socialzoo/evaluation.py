@@ -138,14 +138,15 @@ def setting_from_config(cfg: Any) -> EvalSetting:
 
 
 def check_run_options(workers: Any, save_episodes: Any, progress: Any,
-                      device: Any = "cpu") -> None:
+                      device: Any = "cpu", batch_size: Any = 1) -> None:
     """ValueError naming a bad ``workers`` / ``save_episodes`` / ``progress`` / ``device``
-    (CUDA asked for where there is none included)."""
+    (CUDA asked for where there is none included) / ``batch_size``."""
     from socialzoo.devices import resolve_device
     from socialzoo.envs.config import strict_bool
 
     resolve_device(device)
-    for name, value, low in (("workers", workers, 1), ("save_episodes", save_episodes, 0)):
+    for name, value, low in (("workers", workers, 1), ("save_episodes", save_episodes, 0),
+                             ("batch_size", batch_size, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     strict_bool("progress", progress)
@@ -206,14 +207,30 @@ def run_episode(env, policy, seed: int,
 
 
 def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None,
-                save_episodes: int, device: str = "cpu") -> list[dict[str, Any]]:
-    """Worker task: run the given trial indices of one setting."""
+                save_episodes: int, device: str = "cpu",
+                batch_size: int = 1) -> list[dict[str, Any]]:
+    """Worker task: run the given trial indices of one setting, ``batch_size`` of them in
+    lockstep (:mod:`socialzoo.lockstep`) where the setting allows it; the saved trials
+    (GIF, figure, attention) always one at a time."""
     import torch
+
+    from socialzoo.lockstep import run_lockstep, supports_lockstep
 
     torch.set_num_threads(1)  # one core per worker: the workers already use them all
     env, policy = build(setting, device)
     prefix = {**setting.row_prefix(), **policy.training_setting()}
     rows = []
+    if batch_size > 1 and not supports_lockstep(env.config, policy):
+        saved = episode_dir is not None
+        batched = [k for k in trials if not (saved and k < save_episodes)]
+        trials = [k for k in trials if saved and k < save_episodes]
+        seeds = [setting.seed_offset + k for k in batched]
+        for trial, seed, row in zip(batched, seeds,
+                                    run_lockstep(env.config, policy, seeds, batch_size),
+                                    strict=True):
+            rows.append({**prefix, "trial": trial, "seed": seed, **row})
+        if trials and hasattr(policy, "bind"):
+            policy.bind(env.core)  # the saved trials play on the ParallelEnv again
     for trial in trials:
         seed = setting.seed_offset + trial
         save = episode_dir is not None and trial < save_episodes
@@ -338,7 +355,8 @@ def _shutdown_pool() -> None:
 
 def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
              save_episodes: int = 0, progress: bool = True, chunk: int = 5,
-             config: Mapping[str, Any] | None = None, device: str = "cpu") -> dict[str, Any]:
+             config: Mapping[str, Any] | None = None, device: str = "cpu",
+             batch_size: int = 1) -> dict[str, Any]:
     """Run (or finish) the trials of ``setting``; write and return the summary.
 
     Args:
@@ -356,12 +374,17 @@ def evaluate(setting: EvalSetting, run_dir: str | os.PathLike, workers: int = 1,
         device: where a learned policy's network runs ("cpu", "cuda", "cuda:N"; checked
             before anything runs). Not part of the setting: the same trials on any device
             (to float round-off).
+        batch_size: trials stepped together through the batched core, one policy call for
+            all of them per step (:mod:`socialzoo.lockstep`; 1: one episode at a time). Not
+            part of the setting: the same episodes, bit-identical for the baselines, for
+            learned policies to the float32 summation order of a batched forward. A task
+            holds at least ``batch_size`` trials.
     """
-    check_run_options(workers, save_episodes, progress, device)
+    check_run_options(workers, save_episodes, progress, device, batch_size)
     run_dir = Path(run_dir)
     with run_lock(run_dir):
-        return _evaluate_locked(setting, run_dir, workers, save_episodes, progress, chunk,
-                                config, str(device))
+        return _evaluate_locked(setting, run_dir, workers, save_episodes, progress,
+                                max(chunk, batch_size), config, str(device), batch_size)
 
 
 def _legacy_problems(setting: EvalSetting, run_dir: Path,
@@ -404,7 +427,7 @@ def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIden
 
 def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_episodes: int,
                      progress: bool, chunk: int, config: Mapping[str, Any] | None,
-                     device: str = "cpu") -> dict[str, Any]:
+                     device: str = "cpu", batch_size: int = 1) -> dict[str, Any]:
     env, _ = build(setting, device)  # fail fast, before any episode runs
     from socialzoo.envs.core import check_layouts
 
@@ -437,11 +460,12 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
     try:
         if workers <= 1:
             results: Iterable[list[dict]] = (
-                _run_trials(setting, t, episode_dir, save_episodes, device) for t in tasks)
+                _run_trials(setting, t, episode_dir, save_episodes, device, batch_size)
+                for t in tasks)
         else:
             pool = _pool(workers)
-            pending = [pool.submit(_run_trials, setting, t, episode_dir, save_episodes, device)
-                       for t in tasks]
+            pending = [pool.submit(_run_trials, setting, t, episode_dir, save_episodes, device,
+                                   batch_size) for t in tasks]
             results = (f.result() for f in futures.as_completed(pending))
         for new_rows in results:
             rows.extend(new_rows)

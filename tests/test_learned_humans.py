@@ -3,7 +3,6 @@ the env (mixed crowds included), crowd metrics and the fail-fast checks."""
 
 from __future__ import annotations
 
-import math
 import shutil
 
 import numpy as np

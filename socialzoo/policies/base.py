@@ -72,6 +72,10 @@ class RobotPolicy(ABC):
     name: str = ""
     #: action types of the env this policy can drive ("continuous", "discrete")
     action_types: tuple[str, ...] = ("continuous",)
+    #: whether :meth:`act` depends on more than the observation it is given (a memory of
+    #: earlier decisions, a random stream seeded by :meth:`reset`): such a policy plays one
+    #: episode at a time; the others may drive several in lockstep (:mod:`socialzoo.lockstep`)
+    episode_state: bool = False
 
     def reset(self, config: EnvConfig, seed: int | None = None) -> None:
         """Prepare for a new episode in an env built from ``config``."""
