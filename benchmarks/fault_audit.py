@@ -7,8 +7,9 @@ foreign run directory) and counts those refused with a *clear error*: a ``ValueE
 names the bad option or value, raised before any result is written. Anything else (an
 accepted input, another exception, a message naming neither) counts as unclear.
 
-Part 2 kills ``evaluate.py`` and ``train.py`` runs with SIGKILL at staggered moments, reruns
-the same command until it completes, and counts the resumes whose results equal those of
+Part 2 kills ``evaluate.py`` (2 workers, and in lockstep: ``batch_size=4``) and ``train.py``
+runs with SIGKILL at moments spread over each kind's measured duration, reruns the same
+command until it completes, and counts the resumes whose results equal those of
 an uninterrupted run (evaluate: ``episodes.csv`` byte-identical; train: every column of
 ``episodes.csv`` but the wall clock, and ``validation.csv``) and whose ``summary.json``
 agrees with its directory (:func:`socialzoo.study.summary_problems`).
@@ -301,23 +302,38 @@ def _table(path: Path, drop: tuple[str, ...] = ()) -> list[dict]:
 
 
 def kill_faults(tmp: Path, kills: int) -> list[dict]:
+    """Kill -9 ``kills`` runs, cycling over evaluate (2 workers), evaluate in lockstep
+    (``batch_size=4``: its rows must equal the serial reference's) and train; each kill
+    falls at a fraction of the kind's measured uninterrupted duration spread evenly over
+    (0.05, 0.95), so the faults hit start-up, the work and the writing of results."""
     from socialzoo.study import _load_yaml, _read_json, summary_problems
 
     eval_args = ["policy=ssp", "scenario=cc", "human_model=sfm", "n_humans=3", "trials=12",
-                 "workers=2", "progress=false"]
+                 "progress=false"]
     train_args = [*TRAIN_BASE, "train.episodes=6", "train.val_interval=3",
                   "train.checkpoint_interval=1"]
+    kinds = {"evaluate": ("evaluate.py", [*eval_args, "workers=2"]),
+             "evaluate_lockstep": ("evaluate.py", [*eval_args, "workers=1", "batch_size=4"]),
+             "train": ("train.py", [*train_args, "resume=true"])}
     reference = {"evaluate": tmp / "ref_eval", "train": tmp / "ref_train"}
-    _complete("evaluate.py", [*eval_args, f"hydra.run.dir={reference['evaluate']}"], tmp)
-    _complete("train.py", [*train_args, f"hydra.run.dir={reference['train']}"], tmp)
+    duration = {}
+    for kind, (name, args) in kinds.items():
+        began = time.perf_counter()
+        if kind in reference:
+            _complete(name, [*args, f"hydra.run.dir={reference[kind]}"], tmp)
+        else:
+            _complete(name, [*args, f"hydra.run.dir={tmp / 'ref_lockstep'}"], tmp)
+        duration[kind] = time.perf_counter() - began
+    order = list(kinds)
+    per_kind = {kind: max(1, len(range(i, kills, len(order)))) for i, kind in enumerate(order)}
     results = []
     for k in range(kills):
-        kind = "evaluate" if k % 2 == 0 else "train"
+        kind = order[k % len(order)]
+        name, args = kinds[kind]
         run = tmp / f"killed_{k}"
-        args = ([*eval_args] if kind == "evaluate" else [*train_args, "resume=true"]) + \
-            [f"hydra.run.dir={run}"]
-        name = f"{kind}.py"
-        delay = 2.0 + (k // 2) * 1.5  # staggered over start-up, work and the summary
+        args = [*args, f"hydra.run.dir={run}"]
+        j, m = k // len(order), per_kind[kind]
+        delay = duration[kind] * (0.05 + 0.9 * (j / (m - 1) if m > 1 else 0.5))
         proc = _script(name, args, tmp)
         time.sleep(delay)
         killed = proc.poll() is None
@@ -326,9 +342,9 @@ def kill_faults(tmp: Path, kills: int) -> list[dict]:
         proc.wait()
         try:
             _complete(name, args, tmp)
-            if kind == "evaluate":
+            if kind.startswith("evaluate"):
                 same = (run / "episodes.csv").read_bytes() == \
-                    (reference[kind] / "episodes.csv").read_bytes()
+                    (reference["evaluate"] / "episodes.csv").read_bytes()
             else:
                 same = _table(run / "episodes.csv", ("wall_s",)) == \
                     _table(reference[kind] / "episodes.csv", ("wall_s",)) and \
@@ -339,8 +355,8 @@ def kill_faults(tmp: Path, kills: int) -> list[dict]:
             detail = "; ".join(problems) or ("" if same else "results differ")
         except Exception as exc:  # noqa: BLE001
             clean, detail = False, f"{type(exc).__name__}: {exc}"[:300]
-        results.append({"kind": kind, "delay_s": delay, "killed": killed, "clean": clean,
-                        "detail": detail})
+        results.append({"kind": kind, "delay_s": round(delay, 2), "killed": killed,
+                        "clean": clean, "detail": detail})
     return results
 
 
