@@ -15,7 +15,7 @@ exclude_docs: |
   reproduction/**/*.md
   reproduction/**/*.csv
   reproduction/**/*.json
-  realism.md
+  realism/results/
 not_in_nav: |
   reproduction/
 markdown_extensions:
@@ -57,6 +57,7 @@ nav:
       - Off-the-shelf RL (SB3): tutorials/off_the_shelf_rl.md
       - Other libraries: tutorials/ecosystem.md
   - Figures: figures.md
+  - Realism (ETH/UCY): realism.md
   - API reference:
       - Environments: api/envs.md
       - Simulator: api/sim.md

@@ -103,7 +103,7 @@ def test_every_page_is_in_the_navigation():
 
     in_nav = set(pages(config["nav"]))
     docs = ROOT / "docs"
-    excluded = ("reproduction/", "hooks/", "realism.md")
+    excluded = ("reproduction/", "hooks/")
     on_disk = {str(p.relative_to(docs)) for p in docs.rglob("*.md")
                if not str(p.relative_to(docs)).startswith(excluded)}
     assert on_disk == in_nav

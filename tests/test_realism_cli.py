@@ -97,7 +97,7 @@ def test_shipped_calibrated_models_load_everywhere(path):
     assert make_model(cfg.name, params).params[next(iter(params))] == next(iter(params.values()))
     fit = json.loads((ROOT / "docs" / "realism" / "results" / f"fit_{cfg.name}_all.json")
                      .read_text())
-    assert params == fit["params"]  # the committed fit
+    assert params == {**fit["fixed"], **fit["params"]}  # the committed fit (and its fixed)
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         train = compose(config_name="train", overrides=[f"human_model={path.stem}"])
     env = EnvConfig.from_kwargs(n_humans=3, human_model=train.human_model.name,
