@@ -73,10 +73,17 @@ def run_lockstep(config: EnvConfig, policy: Any, seeds: Sequence[int],
         core.reset(b, seed=seeds[started])
         trial_of[b] = started
         started += 1
+    actions = None
     while any(t >= 0 for t in trial_of):
         robot, humans = core.robot_observation(noisy=True, dtype=dtype)
-        actions = np.asarray(policy.act_batch(robot.astype(np.float64),
-                                              humans.astype(np.float64), core=core))
+        active = np.flatnonzero(np.asarray(trial_of) >= 0)
+        chosen = np.asarray(policy.act_batch(robot[active].astype(np.float64),
+                                             humans[active].astype(np.float64), core=core,
+                                             slots=active))
+        if actions is None:  # idle slots (no trial left) stand still, their decisions unmade
+            actions = np.zeros((slots,) + chosen.shape[1:], dtype=chosen.dtype)
+        actions[:] = 0
+        actions[active] = chosen
         result = core.step(actions)
         steps += 1
         for b in np.flatnonzero(result.terminated | result.truncated):
@@ -87,7 +94,7 @@ def run_lockstep(config: EnvConfig, policy: Any, seeds: Sequence[int],
                 core.reset(int(b), seed=seeds[started])
                 trial_of[b] = started
                 started += 1
-            else:  # no trial left: the slot keeps stepping a finished episode, unread
+            else:  # no trial left: the slot idles through an unread episode
                 core.reset(int(b), seed=seeds[trial_of[b]] if trial_of[b] >= 0 else seeds[0])
                 trial_of[b] = -1
     return rows  # type: ignore[return-value]

@@ -83,3 +83,40 @@ def test_evaluate_with_batch_size_writes_the_serial_csv_and_resumes(tmp_path):
     assert (tmp_path / "lockstep" / "episodes.csv").read_bytes() == serial
     with pytest.raises(ValueError, match="batch_size must be an integer >= 1, got 1.5"):
         evaluate(setting, tmp_path / "other", progress=False, batch_size=1.5)
+
+
+def test_the_model_predictor_reads_the_slots_it_is_given():
+    """predictor="model" queries the batched core: with a slot idle, the active slots'
+    observations come with their own slots (not the first ones)."""
+    setting = EvalSetting(policy="sarl", checkpoint=SARL, trials=3,
+                          policy_params={"predictor": "model"},
+                          env={"scenario": "cc", "human_model": "sfm", "n_humans": 4,
+                               "time_limit": 15.0})
+    env, serial_policy = build(setting)
+    seeds = [1000, 1001, 1002]
+    serial = [run_episode(env, serial_policy, s)[0] for s in seeds]
+    _, policy = build(setting)
+    lockstep = run_lockstep(env.config, policy, seeds, batch_size=2)  # a slot idles at the end
+    assert [_same(a, b) for a, b in zip(serial, lockstep, strict=True)] == [True] * 3
+
+
+def test_act_batch_in_groups_chooses_what_one_pass_chooses():
+    import numpy as np
+
+    from socialzoo.envs.core import SocialNavCore
+
+    setting = EvalSetting(policy="sarl", checkpoint=SARL, trials=1,
+                          env={"scenario": "cc", "human_model": "hsfm", "n_humans": 6})
+    env, policy = build(setting)
+    policy.reset(env.config)
+    core = SocialNavCore(env.config, batch_size=5)
+    for b in range(5):
+        core.reset(b, seed=1000 + b)
+    robot, humans = core.robot_observation()
+    policy.batch_rows = None
+    whole = policy.act_batch(robot, humans)
+    policy.batch_rows = 81 * 6 * 2  # groups of two observations, then one
+    np.testing.assert_array_equal(policy.act_batch(robot, humans), whole)
+    policy.batch_rows = 1  # one observation per pass
+    np.testing.assert_array_equal(policy.act_batch(robot, humans), whole)
+    assert len({tuple(a) for a in whole}) > 1  # five different states, not one action

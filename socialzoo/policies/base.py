@@ -100,13 +100,15 @@ class RobotPolicy(ABC):
         """The robot's action for its observation: the flat vector [9 + 7(N + K)] or its
         structured view (read it with :func:`robot_parts`)."""
 
-    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
+    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None,
+                  slots: np.ndarray | None = None) -> np.ndarray:
         """Actions [B, ...] for B observations ``robot`` [B, 9] and neighbours ``humans``
         [B, N + K, 7] (the humans, then the obstacle rows; ``core.robot_observation()``).
 
-        ``core`` is the batched env's :class:`~socialzoo.envs.core.SocialNavCore` (slot b
-        is observation b), for policies that read the simulator; the default calls
-        :meth:`act` once per slot, policies with a batched form override it.
+        ``core`` is the batched env's :class:`~socialzoo.envs.core.SocialNavCore`, for
+        policies that read the simulator: observation i is its slot ``slots[i]`` (default:
+        slot i of all of them); the default calls :meth:`act` once per observation,
+        policies with a batched form override it.
         """
         return np.stack([np.asarray(self.act({"robot": robot[k], "neighbours": humans[k]}))
                          for k in range(robot.shape[0])])

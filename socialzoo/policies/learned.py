@@ -43,6 +43,12 @@ class LearnedValuePolicy(RobotPolicy):
 
     action_types = ("continuous", "discrete")
     network_kind = ""
+    #: candidate-neighbour rows (observations x 81 actions x neighbours) one network pass of
+    #: :meth:`act_batch` scores at most; larger batches go in groups (None: no limit). The
+    #: pairwise networks slow down once their activations leave the cache: at 15 and 25
+    #: humans one pass over 8 observations took 1.2x the time per observation of 1-2
+    #: (`benchmarks/lockstep_speed.py`).
+    batch_rows: int | None = 4096
 
     def __init__(self, checkpoint: str | None = None, predictor: str = "constant_velocity",
                  network: torch.nn.Module | None = None) -> None:
@@ -106,22 +112,35 @@ class LearnedValuePolicy(RobotPolicy):
             return np.int64(index)
         return self.planner.action_set[index].copy()
 
-    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None) -> np.ndarray:
-        """Greedy actions of B slots in one look-ahead pass (B x 81 candidates).
+    def act_batch(self, robot: np.ndarray, humans: np.ndarray, core=None,
+                  slots: np.ndarray | None = None) -> np.ndarray:
+        """Greedy actions of B observations in one look-ahead pass (B x 81 candidates).
 
         With ``predictor="model"`` the humans' next states come from ``core`` (the batched
-        env's simulator, slot b = observation b), or from the bound core if none is given.
+        env's simulator; observation i is its slot ``slots[i]``, default slot i), or from
+        the bound core if none is given.
         """
         if self.planner is None:
             raise RuntimeError("call reset(config) before act_batch()")
         robot = np.asarray(robot, dtype=np.float64)
         humans = np.asarray(humans, dtype=np.float64)
         core = core if core is not None else self._core
-        if self.predictor_name == "model" and core is not None \
-                and core.batch_size != robot.shape[0]:
-            raise ValueError(f"core has {core.batch_size} slots, got {robot.shape[0]} "
-                             "observations")
-        index = self.planner.evaluate(robot, humans, *self._next_humans(humans, core)).actions
+        if self.predictor_name == "model" and core is not None:
+            wanted = core.batch_size if slots is None else len(slots)
+            if wanted != robot.shape[0]:
+                chosen = "" if slots is None else f" ({wanted} chosen)"
+                raise ValueError(f"core has {core.batch_size} slots{chosen}, got "
+                                 f"{robot.shape[0]} observations")
+        predicted = self._next_humans(humans, core)
+        if slots is not None and self.predictor_name == "model":
+            predicted = tuple(part[slots] for part in predicted)
+        rows = len(self.planner.action_set) * max(1, humans.shape[1])
+        group = robot.shape[0] if self.batch_rows is None else max(1, self.batch_rows // rows)
+        index = np.zeros(robot.shape[0], dtype=np.int64)
+        for i in range(0, robot.shape[0], group):
+            chunk = slice(i, i + group)
+            index[chunk] = self.planner.evaluate(robot[chunk], humans[chunk],
+                                                 *(p[chunk] for p in predicted)).actions
         if self.config.action_type == "discrete":
             return index.astype(np.int64)
         return self.planner.action_set[index].copy()
@@ -169,3 +188,4 @@ class LSTMRLValuePolicy(LearnedValuePolicy):
     sorted by decreasing distance, scored by the same look-ahead as CADRL/SARL."""
 
     network_kind = "lstm_rl_value"
+    batch_rows = None  # the LSTM's steps gain from every observation added to a pass
