@@ -488,6 +488,31 @@ def open_run(run_dir: str | os.PathLike, identity: RunIdentity, markers: Sequenc
     return state
 
 
+def open_training_run(run_dir: str | os.PathLike, identity: RunIdentity,
+                      markers: Sequence[str], what: str, resume: bool, legacy: Any = None,
+                      config_yaml: str | None = None) -> str:
+    """:func:`open_run` for a trainer (robot or crowd; call it holding :func:`run_lock`):
+    a directory holding results is refused without ``resume``, so a finished run is never
+    wiped; ``config_yaml`` goes to ``config.yaml`` once the directory checks out, and a
+    ``summary.json`` is dropped (the run rewrites it when it ends). ``what`` names the run
+    kind in the error ("a training run", "a learned-crowd run")."""
+    run_dir = Path(run_dir)
+    present = holds_results(run_dir, markers)
+    if present and not resume:
+        raise RunMismatch(f"run directory {run_dir} already holds {what} "
+                          f"({', '.join(present)}); resume=true continues it (if it is this "
+                          f"setting), or delete it / choose another hydra.run.dir to start "
+                          f"fresh")
+    state = open_run(run_dir, identity, markers, legacy=legacy,
+                     fresh_hint=f"resume=false with another hydra.run.dir (or delete "
+                                f"{run_dir}) starts fresh")
+    if config_yaml is not None:
+        atomic_write_text(run_dir / "config.yaml", config_yaml)
+    if (run_dir / "summary.json").exists():
+        (run_dir / "summary.json").unlink()
+    return state
+
+
 # --------------------------------------------------------------------------- summaries
 
 def summary_stamp(identity: RunIdentity, rows: int) -> dict[str, Any]:

@@ -55,9 +55,8 @@ from socialzoo.run_identity import (
     config_diff,
     env_defaults,
     env_fields,
-    holds_results,
     load_config,
-    open_run,
+    open_training_run,
     run_lock,
     summary_stamp,
     top_level_env_options,
@@ -290,21 +289,9 @@ class HumanTrainer:
 
         resume = strict_bool("resume", resume)
         with run_lock(self.run_dir):
-            present = holds_results(self.run_dir, self.RESULT_FILES)
-            if present and not resume:
-                raise RunMismatch(f"run directory {self.run_dir} already holds a learned-crowd "
-                                  f"run ({', '.join(present)}); resume=true continues it (if "
-                                  f"it is this setting), or delete it / choose another "
-                                  f"hydra.run.dir to start fresh")
-            open_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
-                     legacy=self._legacy_problems,
-                     fresh_hint=f"resume=false with another hydra.run.dir (or delete "
-                                f"{self.run_dir}) starts fresh")
-            if config_yaml is not None:
-                atomic_write_text(self.run_dir / "config.yaml", config_yaml)
-            for stale in ("summary.json",):
-                if (self.run_dir / stale).exists():
-                    (self.run_dir / stale).unlink()
+            open_training_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
+                              "a learned-crowd run", resume, self._legacy_problems,
+                              config_yaml)
             return self._run_locked(resume)
 
     def _legacy_problems(self) -> list[str]:

@@ -66,9 +66,8 @@ from socialzoo.run_identity import (
     env_defaults,
     env_fields,
     file_sha256,
-    holds_results,
     load_config,
-    open_run,
+    open_training_run,
     run_lock,
     summary_stamp,
     top_level_env_options,
@@ -475,20 +474,8 @@ class RunBase(abc.ABC):
                           f"{phase} episode")
 
     def _open(self, resume: bool, config_yaml: str | None) -> None:
-        present = holds_results(self.run_dir, self.RESULT_FILES)
-        if present and not resume:
-            raise RunMismatch(f"run directory {self.run_dir} already holds a training run "
-                              f"({', '.join(present)}); resume=true continues it (if it is "
-                              f"this setting), or delete it / choose another hydra.run.dir "
-                              f"to start fresh")
-        open_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
-                 legacy=self._legacy_problems,
-                 fresh_hint=f"resume=false with another hydra.run.dir (or delete "
-                            f"{self.run_dir}) starts fresh")
-        if config_yaml is not None:
-            atomic_write_text(self.run_dir / "config.yaml", config_yaml)
-        if (self.run_dir / "summary.json").exists():  # rewritten when this session ends
-            (self.run_dir / "summary.json").unlink()
+        open_training_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
+                          "a training run", resume, self._legacy_problems, config_yaml)
 
     def _legacy_problems(self) -> list[str]:
         """Why a run directory without identity record is not this run: its config.yaml
