@@ -63,6 +63,7 @@ nav:
       - Simulator: api/sim.md
       - Scenarios: api/scenarios.md
       - Metrics: api/metrics.md
+      - Networks: api/networks.md
       - Policies: api/policies.md
       - Training: api/rl.md
       - Evaluation and study: api/evaluation.md

@@ -18,7 +18,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from socialzoo.crowd import simulate_crowd
-from socialzoo.io import atomic_write_text, save_npz_atomic
+from socialzoo.utils.io import atomic_write_text, save_npz_atomic
 
 log = logging.getLogger(__name__)
 

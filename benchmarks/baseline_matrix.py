@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from socialzoo.evaluation import EvalSetting, evaluate
-from socialzoo.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text
 
 POLICIES = ("bp", "ssp", "orca")
 SCENARIOS = ("cc", "pt")

@@ -18,6 +18,13 @@ change of behaviour, while any different decision does).
 
 The reference lives in ``tests/data/env_hashes.json``; ``tests/test_env_hash.py`` checks
 it. A change that alters behaviour on purpose rewrites the reference in its own commit.
+
+The exact bytes are those of one kind of host: the reference records the host it was made
+on (:func:`host`), and the test compares only on a host with the same CPU features as
+numpy sees them (numpy picks its loops for transcendental functions by the CPU; the first
+reference, made on another session's host, differed from an AMD EPYC AVX2 host's in 5 of
+67 configurations with numpy 2.3.5 or 2.4.6, numba 0.67 or 0.68, numba's native or generic
+target alike). On another host, run ``--write`` before a change and compare after it.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import argparse
 import hashlib
 import json
 import math
+import platform
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -150,6 +158,25 @@ def fingerprints() -> dict[str, str]:
     return out
 
 
+def host() -> dict[str, Any]:
+    """The host the fingerprints are made on: its architecture and the CPU features numpy
+    dispatches on (what decides the bytes), with the LLVM CPU name and the versions."""
+    import numba
+    from llvmlite import binding
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    return {"machine": platform.machine(),
+            "numpy_cpu_features": sorted(k for k, on in __cpu_features__.items() if on),
+            "llvm_cpu": binding.get_host_cpu_name(), "numpy": np.__version__,
+            "numba": numba.__version__}
+
+
+def same_host(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
+    """Whether fingerprints made on hosts ``a`` and ``b`` are comparable byte for byte."""
+    keys = ("machine", "numpy_cpu_features")
+    return bool(a and b) and all(a.get(k) == b.get(k) for k in keys)
+
+
 def total(hashes: dict[str, str]) -> str:
     """One hash of all the fingerprints (16 hex digits)."""
     return hashlib.sha256(json.dumps(hashes, sort_keys=True).encode()).hexdigest()[:16]
@@ -170,11 +197,16 @@ def main() -> int:
     print(f"{len(current)} fingerprints, total {total(current)}")
     if args.write:
         args.reference.parent.mkdir(parents=True, exist_ok=True)
-        args.reference.write_text(json.dumps({"total": total(current), "hashes": current},
-                                             indent=1, sort_keys=True) + "\n")
+        stored = json.loads(args.reference.read_text()) if args.reference.is_file() else {}
+        stored.update({"total": total(current), "hashes": current, "host": host()})
+        args.reference.write_text(json.dumps(stored, indent=1, sort_keys=True) + "\n")
         print(f"wrote {args.reference}")
         return 0
-    reference = json.loads(args.reference.read_text())["hashes"]
+    stored = json.loads(args.reference.read_text())
+    reference = stored["hashes"]
+    if not same_host(stored.get("host"), host()):
+        print(f"note: the reference was made on another kind of host ({stored.get('host')}); "
+              f"this one: {host()}")
     changed = compare(current, reference)
     for name in changed:
         print(f"  changed: {name}: {reference.get(name)} -> {current.get(name)}")

@@ -41,9 +41,9 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from socialzoo.envs.parallel import SocialNavParallelEnv
-from socialzoo.io import atomic_write_text
-from socialzoo.machine import StealMeter
 from socialzoo.policies import make_policy
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = {

@@ -97,7 +97,7 @@ def _files(tmp: Path) -> dict[str, str]:
     """The damaged / odd files the bad inputs name."""
     import torch
 
-    from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+    from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
 
     data = bytearray(SHIPPED.read_bytes())
     mid = len(data) // 2
@@ -380,7 +380,7 @@ def main() -> None:
     }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    from socialzoo.io import atomic_write_text
+    from socialzoo.utils.io import atomic_write_text
 
     atomic_write_text(out, json.dumps(report, indent=2))
     print(f"bad inputs: {report['bad_inputs']['tried']} tried, "

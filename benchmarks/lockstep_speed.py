@@ -26,9 +26,9 @@ from pathlib import Path
 import torch
 
 from socialzoo.evaluation import EvalSetting, build, run_episode
-from socialzoo.io import atomic_write_text
 from socialzoo.lockstep import run_lockstep
-from socialzoo.machine import StealMeter
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = {

@@ -39,7 +39,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import socialzoo
-from socialzoo.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text
 
 #: The env of the benchmark: the study's CC setting with the learner-facing options.
 ENV_OPTIONS = {"scenario": "cc", "human_model": "hsfm", "n_humans": 5,

@@ -42,15 +42,16 @@ import torch
 from tensordict import TensorDict
 
 from socialzoo.envs import EnvConfig
-from socialzoo.io import atomic_write_text
-from socialzoo.machine import StealMeter
-from socialzoo.rl.checkpoint import build_network
+from socialzoo.networks.checkpoint import build_network
+from socialzoo.networks.numerics import flush_denormals
+from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 from socialzoo.rl.episodes import discounted_returns, exploration_rng, run_demonstrations
-from socialzoo.rl.fused import flush_denormals
-from socialzoo.rl.lookahead import HumanPredictor, LookaheadActor, LookaheadPlanner
+from socialzoo.rl.lookahead import LookaheadActor
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter
 
 POLICIES = {"cadrl": 1, "sarl": 5, "lstm_rl_value": 5}  # value-based: the look-ahead trainer
 ACTOR_CRITIC = {"lstm_rl": 5}

@@ -27,7 +27,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
 
 import socialzoo
-from socialzoo.crowd_metrics import crowd_metrics
+from socialzoo.metrics.crowd import crowd_metrics
 
 CROWD = {"scenario": "cc", "human_model": "hsfm", "n_humans": 5}
 

@@ -25,6 +25,19 @@ from socialzoo.resolvers import register_resolvers as _register_resolvers  # noq
 
 _register_resolvers()  # the configs' ${sz.scaled:...}, ${sz.jobs:...} (socialzoo/resolvers.py)
 
+from socialzoo.envs.crowd_control import register_crowd_controller as _register_crowd  # noqa: E402
+
+
+def _learned_crowd(config: Any):
+    """EnvConfig(human_policy="learned")'s controller: the crowd of its human_checkpoint
+    (built here, above the layers, so that the envs never import the policies)."""
+    from socialzoo.policies.learned_human import LearnedCrowd
+
+    return LearnedCrowd.from_config(config)
+
+
+_register_crowd("learned", _learned_crowd)
+
 
 def parallel_env(**options: Any):
     """The PettingZoo ParallelEnv; options are the fields of :class:`socialzoo.envs.EnvConfig`."""

@@ -6,7 +6,7 @@ every policy faces the identical episodes. Results go to ``<run_dir>/episodes.cs
 row per episode: the setting, the seed, the outcome and every metric of
 :func:`socialzoo.metrics.episode_metrics`) and ``<run_dir>/summary.json`` (mean and 95 %
 CI per metric, :func:`socialzoo.metrics.aggregate`; under ``crowd`` the crowd's own metrics,
-:func:`socialzoo.crowd_metrics.aggregate_crowd`: human success, time to goal, human-human
+:func:`socialzoo.metrics.crowd.aggregate_crowd`: human success, time to goal, human-human
 collisions, distances, path irregularity, with the robot present). Both are written atomically;
 ``episodes.csv`` is rewritten as episodes finish, so a killed run keeps what it finished
 and the same call later runs only the missing trials.
@@ -37,9 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from socialzoo.crowd_metrics import CROWD_METRICS, aggregate_crowd, crowd_metrics
-from socialzoo.io import atomic_write_text
 from socialzoo.metrics import METRIC_NAMES, aggregate
+from socialzoo.metrics.crowd import CROWD_METRICS, aggregate_crowd, crowd_metrics
 from socialzoo.run_identity import (
     CONFIG_SECTIONS,
     RunIdentity,
@@ -53,6 +52,7 @@ from socialzoo.run_identity import (
     summary_stamp,
     top_level_env_options,
 )
+from socialzoo.utils.io import atomic_write_text
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
                    "human_model", "n_humans", "noise", "robot_visible")
@@ -141,8 +141,8 @@ def check_run_options(workers: Any, save_episodes: Any, progress: Any,
                       device: Any = "cpu", batch_size: Any = 1) -> None:
     """ValueError naming a bad ``workers`` / ``save_episodes`` / ``progress`` / ``device``
     (CUDA asked for where there is none included) / ``batch_size``."""
-    from socialzoo.devices import resolve_device
     from socialzoo.envs.config import strict_bool
+    from socialzoo.utils.devices import resolve_device
 
     resolve_device(device)
     for name, value, low in (("workers", workers, 1), ("save_episodes", save_episodes, 0),
@@ -155,12 +155,12 @@ def check_run_options(workers: Any, save_episodes: Any, progress: Any,
 def build(setting: EvalSetting, device: str = "cpu"):
     """The env and the robot policy of a setting; fails fast on bad config.
 
-    ``device``: where a learned policy's network runs (:func:`socialzoo.devices.on_device`:
+    ``device``: where a learned policy's network runs (:func:`socialzoo.utils.devices.on_device`:
     it takes and gives CPU tensors, so the policy is unchanged); baselines have none. The
     env, the simulator and a learned crowd stay on the CPU."""
-    from socialzoo.devices import on_device
     from socialzoo.envs.parallel import SocialNavParallelEnv
     from socialzoo.policies import make_policy
+    from socialzoo.utils.devices import on_device
 
     env = SocialNavParallelEnv(**dict(setting.env))
     options = dict(setting.policy_params)

@@ -23,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from socialzoo.crowd_metrics import crowd_metrics
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
 from socialzoo.envs.reward import OUTCOME_NAMES
 from socialzoo.metrics import episode_metrics
+from socialzoo.metrics.crowd import crowd_metrics
 
 
 def supports_lockstep(config: EnvConfig, policy: Any) -> str:

@@ -22,7 +22,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from socialzoo.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text
 
 POLICY_NAMES = {"cadrl": "CADRL", "sarl": "SARL", "lstm_rl": "LSTM-RL (actor-critic)",
                 "lstm_rl_value": "LSTM-RL (value-based)"}

@@ -54,7 +54,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from socialzoo.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text
 
 FORMAT = "socialzoo.run_identity"
 FORMAT_VERSION = 1

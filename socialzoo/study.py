@@ -638,7 +638,7 @@ def _train_row(run_dir: Path, summary: dict, config: dict) -> dict:
 
 
 def _write_table(path: Path, columns: Sequence[str], rows: Iterable[Mapping]) -> None:
-    from socialzoo.io import atomic_write_text
+    from socialzoo.utils.io import atomic_write_text
 
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(columns), extrasaction="ignore")
@@ -714,7 +714,7 @@ class _Figures:
     def save(self, fig, name: str) -> None:
         import matplotlib.pyplot as plt
 
-        from socialzoo.io import atomic_write_bytes
+        from socialzoo.utils.io import atomic_write_bytes
 
         formats = ("png", "pdf") if self.pdf else ("png",)
         for fmt in formats:
@@ -1010,7 +1010,7 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path) -> list[Path]:
     timestamp, so the same episodes give the same bytes). Returns the files written."""
     import gzip
 
-    from socialzoo.io import atomic_write_bytes
+    from socialzoo.utils.io import atomic_write_bytes
 
     groups: dict[str, tuple[list[str], list[dict[str, str]]]] = {}
     for test in tests:
@@ -1082,7 +1082,7 @@ def _write_findings(out: Path, rows: Sequence[Mapping], source: str) -> Path:
     import dataclasses
 
     from socialzoo.findings import check_findings, findings_markdown
-    from socialzoo.io import atomic_write_text
+    from socialzoo.utils.io import atomic_write_text
 
     findings = check_findings(rows)
     path = out / "findings.md"
@@ -1150,7 +1150,7 @@ def update_documents(paths: Sequence[str | os.PathLike], blocks: Mapping[str, st
                      source: str = "") -> list[Path]:
     """Rewrite the generated blocks (:func:`generated_blocks`) that each Markdown file in
     ``paths`` holds; a file must hold at least one."""
-    from socialzoo.io import atomic_write_text
+    from socialzoo.utils.io import atomic_write_text
 
     done = []
     for path in map(Path, paths):
@@ -1171,8 +1171,8 @@ def update_cards(folder: str | os.PathLike, rows: Sequence[Mapping],
     """Write the test table of every model card ``folder/<run>/MODEL_CARD.md`` whose run
     has test results in ``rows`` (per-episode or per-setting;
     :func:`socialzoo.model_card.test_table`). Returns the cards written."""
-    from socialzoo.io import atomic_write_text
     from socialzoo.model_card import test_table, with_test_table
+    from socialzoo.utils.io import atomic_write_text
 
     by_run: dict[str, list[Mapping]] = defaultdict(list)
     for row in rows:

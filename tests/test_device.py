@@ -15,11 +15,11 @@ import torch
 from hydra import compose, initialize_config_dir
 
 import socialzoo  # noqa: F401  (registers the sz.* resolvers)
-from socialzoo.devices import OnDevice, cpu_copy, on_device, resolve_device
 from socialzoo.envs import EnvConfig
 from socialzoo.envs.torchrl_env import SocialNavBatchEnv
-from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
 from socialzoo.run_identity import config_name_hash
+from socialzoo.utils.devices import OnDevice, cpu_copy, on_device, resolve_device
 
 ROOT = Path(__file__).resolve().parents[1]
 SARL = ROOT / "checkpoints/sarl_hs_hsfm_n5_s0/best.pt"
@@ -136,7 +136,7 @@ def test_torchrl_env_refuses_cuda_where_there_is_none():
 # --------------------------------------------------------------------------- networks
 
 def test_on_device_passes_methods_through_and_returns_cpu_tensors():
-    from socialzoo.policies.sarl import SARLValueNet
+    from socialzoo.networks.sarl import SARLValueNet
 
     torch.manual_seed(0)
     net = SARLValueNet().eval()
@@ -167,8 +167,8 @@ def test_a_checkpoint_written_on_a_gpu_loads_on_the_cpu(tmp_path, monkeypatch):
     """Storages tagged "cuda:0" (as a GPU run writes them) load with map_location."""
     import torch.serialization as serialization
 
+    from socialzoo.networks.sarl import SARLValueNet
     from socialzoo.policies import make_policy
-    from socialzoo.policies.sarl import SARLValueNet
 
     def cuda_tag(storage):
         return "cuda:0"

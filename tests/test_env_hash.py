@@ -8,6 +8,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("env_hash", ROOT / "benchmarks" / "env_hash.py")
 env_hash = importlib.util.module_from_spec(_spec)
@@ -16,6 +18,9 @@ _spec.loader.exec_module(env_hash)
 
 def test_fingerprints_equal_the_reference():
     reference = json.loads(env_hash.REFERENCE.read_text())
+    if not env_hash.same_host(reference.get("host"), env_hash.host()):
+        pytest.skip(f"the reference was made on another kind of host ({reference.get('host')}); "
+                    "compare with `benchmarks/env_hash.py --write` made here before a change")
     current = env_hash.fingerprints()
     assert env_hash.compare(current, reference["hashes"]) == []
     assert env_hash.total(current) == reference["total"]
@@ -28,3 +33,11 @@ def test_a_changed_behaviour_or_configuration_is_caught():
     pushed = env_hash.parallel_fingerprint({**options, "human_model_params": {"A": 2.1}})
     assert pushed != base
     assert env_hash.compare({"a": base, "b": "x"}, {"a": pushed, "c": "y"}) == ["a", "b", "c"]
+
+
+def test_hosts_compare_by_architecture_and_numpy_cpu_features():
+    here = env_hash.host()
+    assert env_hash.same_host(here, {**here, "llvm_cpu": "other", "numba": "0"})
+    assert not env_hash.same_host(here, {**here, "numpy_cpu_features": ["SSE"]})
+    assert not env_hash.same_host(here, {**here, "machine": "aarch64"})
+    assert not env_hash.same_host(here, None)

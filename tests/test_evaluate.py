@@ -38,8 +38,8 @@ def test_rows_carry_setting_seed_and_metrics(tmp_path):
 
 
 def test_rows_and_summary_carry_the_crowd_metrics(tmp_path):
-    from socialzoo.crowd_metrics import CROWD_METRICS, aggregate_crowd, crowd_metrics
     from socialzoo.evaluation import run_episode
+    from socialzoo.metrics.crowd import CROWD_METRICS, aggregate_crowd, crowd_metrics
 
     summary = evaluate(EvalSetting("bp", ENV, trials=2), tmp_path, progress=False)
     rows = read_episodes(tmp_path / "episodes.csv")

@@ -25,7 +25,7 @@ from omegaconf import OmegaConf
 import socialzoo
 from socialzoo.envs import EnvConfig
 from socialzoo.evaluation import EvalSetting, evaluate, read_episodes, setting_from_config
-from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
 from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
 from socialzoo.run_identity import (
     CONFIG_SECTIONS,

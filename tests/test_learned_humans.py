@@ -11,12 +11,12 @@ import torch
 from pettingzoo.test import parallel_api_test
 
 import socialzoo
-from socialzoo.crowd_metrics import crowd_disturbance, crowd_metrics
 from socialzoo.envs import split_human_observation
 from socialzoo.envs.config import HUMAN_REWARD_LEARNED, EnvConfig
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.metrics import EpisodeRecord
-from socialzoo.rl.checkpoint import save_checkpoint
+from socialzoo.metrics.crowd import crowd_disturbance, crowd_metrics
+from socialzoo.networks.checkpoint import save_checkpoint
 from socialzoo.rl.human_trainer import HumanTrainer, HumanTrainSettings
 from socialzoo.rl.mappo import advantages, build_actor, build_critic, build_loss
 
@@ -287,8 +287,8 @@ def test_crowd_metrics_by_hand():
 
 @pytest.mark.parametrize("predictor", ["constant_velocity", "model"])
 def test_lookahead_robot_drives_all_slots_in_one_pass(predictor):
+    from socialzoo.networks.sarl import SARLValueNet
     from socialzoo.policies.learned import SARLPolicy
-    from socialzoo.policies.sarl import SARLValueNet
 
     torch.manual_seed(0)
     config = EnvConfig(n_humans=3, **{**TINY, "robot": True})

@@ -3,9 +3,9 @@
 import pytest
 import torch
 
-from socialzoo.policies.cadrl import CADRLValueNet
-from socialzoo.policies.joint_state import JOINT_STATE_DIM
-from socialzoo.policies.sarl import SARLValueNet
+from socialzoo.networks.cadrl import CADRLValueNet
+from socialzoo.networks.joint_state import JOINT_STATE_DIM
+from socialzoo.networks.sarl import SARLValueNet
 from socialzoo.rl.fused import SARLLossGrad, fused_loss_grad
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.optim import FlatSGD
@@ -95,7 +95,7 @@ def test_no_grad_forward_equals_reference(dims):
 
 
 def test_flush_denormals_is_scoped_and_nestable():
-    from socialzoo.rl.fused import flush_denormals
+    from socialzoo.networks.numerics import flush_denormals
 
     tiny = torch.tensor([1e-39], dtype=torch.float32)  # a float32 denormal
     assert tiny.item() != 0.0

@@ -8,13 +8,9 @@ import torch
 from torch import nn
 
 from socialzoo.envs import EnvConfig, SocialNavCore
+from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 from socialzoo.rl.episodes import episode_seed, run_episode
-from socialzoo.rl.lookahead import (
-    HumanPredictor,
-    LookaheadActor,
-    LookaheadPlanner,
-    epsilon_greedy,
-)
+from socialzoo.rl.lookahead import LookaheadActor, epsilon_greedy
 from socialzoo.rl.trainer import epsilon_at
 
 
@@ -129,7 +125,7 @@ def test_epsilon_schedule():
 def test_episode_reproducible_from_its_seed():
     cfg, core = _core(n_humans=2, time_limit=8.0)
     torch.manual_seed(0)
-    from socialzoo.policies.sarl import SARLValueNet
+    from socialzoo.networks.sarl import SARLValueNet
 
     net = SARLValueNet()
     actor = LookaheadActor(LookaheadPlanner(net, cfg), HumanPredictor(cfg, "model"), core=core)

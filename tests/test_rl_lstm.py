@@ -12,23 +12,23 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from socialzoo.envs import EnvConfig, SocialNavCore
 from socialzoo.envs.robot import discrete_action_set
-from socialzoo.policies import make_policy
-from socialzoo.policies.joint_state import JOINT_STATE_DIM, ROBOT_STATE_DIM, joint_state
-from socialzoo.policies.learned_ac import nearest_action, world_velocity
-from socialzoo.policies.lstm_rl import (
+from socialzoo.networks.checkpoint import build_network
+from socialzoo.networks.joint_state import JOINT_STATE_DIM, ROBOT_STATE_DIM, joint_state
+from socialzoo.networks.lstm_rl import (
     DISTANCE_INDEX,
     RADIUS_INDEX,
     LSTMRLActorCritic,
     LSTMRLValueNet,
     padded_joint_state,
 )
+from socialzoo.policies import make_policy
+from socialzoo.policies.learned_ac import nearest_action, world_velocity
 from socialzoo.rl.actor_critic import (
     ActorCriticLearner,
     ActorCriticSettings,
     demonstration_velocities,
     imitation_data,
 )
-from socialzoo.rl.checkpoint import build_network
 from socialzoo.rl.episodes import run_demonstrations
 from socialzoo.rl.optim import FlatSGD
 

@@ -8,10 +8,10 @@ import pytest
 import torch
 
 from socialzoo.envs import EnvConfig, SocialNavCore
+from socialzoo.networks.checkpoint import load_checkpoint
 from socialzoo.policies import make_policy
 from socialzoo.rl.ac_trainer import ActorCriticTrainer
 from socialzoo.rl.actor_critic import ActorCriticSettings
-from socialzoo.rl.checkpoint import load_checkpoint
 from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
 
 

@@ -7,8 +7,8 @@ from tensordict import TensorDict
 from torch import nn
 
 from socialzoo.envs import EnvConfig
-from socialzoo.policies.cadrl import CADRLValueNet
-from socialzoo.policies.sarl import SARLValueNet
+from socialzoo.networks.cadrl import CADRLValueNet
+from socialzoo.networks.sarl import SARLValueNet
 from socialzoo.rl.episodes import discounted_returns, run_demonstrations
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory

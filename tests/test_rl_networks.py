@@ -7,15 +7,15 @@ import pytest
 import torch
 
 from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES
-from socialzoo.policies.cadrl import CADRLValueNet
-from socialzoo.policies.joint_state import (
+from socialzoo.networks.cadrl import CADRLValueNet
+from socialzoo.networks.joint_state import (
     JOINT_STATE_DIM,
     joint_state,
     lookahead_joint_states,
     rotated_joint_state,
 )
-from socialzoo.policies.lstm_rl import LSTMRLValueNet
-from socialzoo.policies.sarl import SARLValueNet
+from socialzoo.networks.lstm_rl import LSTMRLValueNet
+from socialzoo.networks.sarl import SARLValueNet
 
 
 def _obs(robot=None, humans=None):

@@ -12,8 +12,8 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from socialzoo.envs import EnvConfig
+from socialzoo.networks.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
 from socialzoo.policies import make_policy
-from socialzoo.rl.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
 from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -152,7 +152,7 @@ def test_checkpoint_errors(tmp_path):
         make_policy("sarl", checkpoint=str(tmp_path / "missing.pt"))
     with pytest.raises(ValueError, match="checkpoint=PATH"):
         make_policy("sarl")
-    from socialzoo.policies.cadrl import CADRLValueNet
+    from socialzoo.networks.cadrl import CADRLValueNet
 
     payload = {"policy": "cadrl", "network": {"kind": "cadrl", "dims": {}},
                "weights": CADRLValueNet().state_dict(), "episode": 0}

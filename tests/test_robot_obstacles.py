@@ -1,6 +1,8 @@
 """The robot sees static obstacles as neighbour rows after the humans (issue 17)."""
 
 import hashlib
+import importlib.util
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,11 +16,15 @@ from socialzoo.envs.torchrl_env import SocialNavBatchEnv
 from socialzoo.evaluation import EPISODE_COLUMNS
 from socialzoo.metrics import EpisodeRecord, episode_metrics
 from socialzoo.policies import make_policy
-from socialzoo.rl.lookahead import HumanPredictor, LookaheadPlanner
+from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 from socialzoo.scenarios.base import Layout, Scenario, register_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SARL = ROOT / "checkpoints" / "sarl_hs_hsfm_n5_s0" / "best.pt"
+HASHES = ROOT / "tests" / "data" / "env_hashes.json"
+_spec = importlib.util.spec_from_file_location("env_hash", ROOT / "benchmarks" / "env_hash.py")
+env_hash = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(env_hash)
 
 # robot at (0, -4) heading for (0, 4); human 0 stands far away at (6, 6)
 START, GOAL = (0.0, -4.0), (0.0, 4.0)
@@ -165,12 +171,15 @@ def _core_fingerprint(**options) -> str:
 
 
 def test_robot_sees_obstacles_false_is_bit_identical_to_the_obstacle_blind_robot():
-    # recorded with the code before obstacle rows existed (commit d68e6aa), same functions
-    assert _parallel_fingerprint(robot_sees_obstacles=False) == \
-        "d29262c790a62f649900addd54147fc4aba8b0f426aec488a0643b20fbe6b2ac"
-    assert _core_fingerprint(robot_sees_obstacles=False) == \
-        "a5340958660e6daa77181488760937adc39b9d92179e302e60f0386a8932ac1e"
+    # recorded with the code before obstacle rows existed (commit d68e6aa), same functions,
+    # on the host of benchmarks/env_hash.py's reference (exact bytes are per kind of host)
     assert _core_fingerprint() != _core_fingerprint(robot_sees_obstacles=False)
+    reference = json.loads(HASHES.read_text())
+    if not env_hash.same_host(reference.get("host"), env_hash.host()):
+        pytest.skip("the d68e6aa fingerprints were made on another kind of host")
+    before = reference["before_obstacle_rows"]
+    assert _parallel_fingerprint(robot_sees_obstacles=False) == before["parallel"]
+    assert _core_fingerprint(robot_sees_obstacles=False) == before["core"]
 
 
 def test_obstacle_rows_only_append_to_the_robot_observation():
@@ -371,7 +380,7 @@ SHIPPED = sorted(p for p in (ROOT / "checkpoints").glob("*/best.pt"))
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.parent.name for p in SHIPPED])
 def test_shipped_checkpoints_act_with_obstacle_rows(path):
-    from socialzoo.rl.checkpoint import load_checkpoint
+    from socialzoo.networks.checkpoint import load_checkpoint
 
     kind = load_checkpoint(path)["policy"]
     env = socialzoo.parallel_env(scenario="ccso", n_humans=4,

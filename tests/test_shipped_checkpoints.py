@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from socialzoo.envs import EnvConfig, SocialNavCore
+from socialzoo.networks.checkpoint import load_checkpoint
 from socialzoo.policies import make_policy
-from socialzoo.rl.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1] / "checkpoints"
 # every robot policy below checkpoints/ (nested folders too), not the learned crowds

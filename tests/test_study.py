@@ -340,7 +340,7 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert {j.status for j in study.plan("study_test_main", trained)} == \
         {"done", "no_checkpoint"}
     # a retrained policy: its old tests hold another setting, neither resumed nor done
-    from socialzoo.rl.checkpoint import load_checkpoint, save_checkpoint
+    from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
 
     save_checkpoint(checkpoint, {**load_checkpoint(checkpoint), "episode": 12345})
     jobs = study.plan("study_test_main", trained)

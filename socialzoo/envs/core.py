@@ -30,6 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.crowd_control import (
+    CrowdController,
+    check_crowd_controller,
+    make_crowd_controller,
+)
 from socialzoo.envs.human_reward import first_goal_done, human_step, weights_tuple
 from socialzoo.envs.kernels import (
     agent_features,
@@ -72,7 +77,16 @@ from socialzoo.envs.reward import (
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
-from socialzoo.sim import CrowdState, Drive, RobotState, make_crowd_model, pack_obstacles
+from socialzoo.sim import (
+    CrowdState,
+    Drive,
+    MotionModel,
+    RobotState,
+    advance_episodes,
+    make_crowd_model,
+    pack_obstacles,
+)
+from socialzoo.sim.libm import atan2
 from socialzoo.sim.models import SteppedModel
 from socialzoo.sim.obstacles import PackedObstacles
 from socialzoo.sim.substep import thread_chunks
@@ -97,7 +111,8 @@ class StepResult:
 class SocialNavCore:
     """B independent social-navigation episodes stepped together."""
 
-    def __init__(self, config: EnvConfig, batch_size: int = 1, record: bool = False) -> None:
+    def __init__(self, config: EnvConfig, batch_size: int = 1, record: bool = False,
+                 crowd: CrowdController | None = None) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be >= 1, got {batch_size!r}")
         self.config = config
@@ -181,13 +196,15 @@ class SocialNavCore:
         self._human_weights = weights_tuple(config.human_reward)
         self._all_humans = np.ones((b, n), dtype=bool)
         self._no_robot_seen = np.zeros(b, dtype=bool)
-        #: the learned crowd driving config.learned_mask's humans (None: all scripted)
-        self.learned = None
+        #: the crowd controller driving config.learned_mask's humans (None: all scripted)
+        self.learned: CrowdController | None = None
         self._learned_mask = np.array(config.learned_mask, dtype=bool).reshape(n)
-        if config.human_policy == "learned":
-            from socialzoo.policies.learned_human import LearnedCrowd
-
-            self.learned = LearnedCrowd.from_checkpoint(config.human_checkpoint, config)
+        if crowd is not None and config.human_policy == "scripted":
+            raise ValueError("a crowd controller was given but human_policy is 'scripted': "
+                             "use human_policy='learned' (learned_humans names its humans)")
+        if config.human_policy != "scripted":
+            self.learned = check_crowd_controller(crowd) if crowd is not None \
+                else make_crowd_controller(config)
             self._learned_action = np.zeros((b, n, 2))
             self._learned_given = np.zeros((b, n), dtype=bool)
 
@@ -224,14 +241,14 @@ class SocialNavCore:
         s.radius[index] = layout.radius
         s.v_max[index] = layout.v_max
         to_goal = layout.goal - layout.position
-        s.heading[index] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        s.heading[index] = atan2(to_goal[:, 1], to_goal[:, 0])
         self.robot.position[index] = layout.robot_start
         self.robot.velocity[index] = 0.0
         self.robot.radius[index] = layout.robot_radius
         self.robot_start[index] = layout.robot_start
         self.robot_goal[index] = layout.robot_goal
         direction = layout.robot_goal - layout.robot_start
-        self.robot_heading[index] = np.arctan2(direction[1], direction[0])
+        self.robot_heading[index] = atan2(direction[1], direction[0])
         self.time[index] = 0.0
         self.steps[index] = 0
         self.discounted_return[index] = 0.0
@@ -349,17 +366,20 @@ class SocialNavCore:
         """Run one robot step's substeps (humans and robot); [B] closest surface distance."""
         cfg = self.config
         robot = self.robot if self.robot_present else None
-        if self._shared_obstacles():
-            if drive is None and self._stepped:
-                return self._scripted_substeps(robot)
-            return self.model.advance(self.state, self._substeps, cfg.human_dt,
-                                      self.obstacles[0], drive=drive, robot=robot)
-        # per-episode obstacles (CCSO): step the episodes one by one
-        return np.concatenate([
-            self.model.advance(_slot(self.state, b), self._substeps, cfg.human_dt,
-                               self.obstacles[b], drive=_slot_drive(drive, b),
-                               robot=None if robot is None else _slot_robot(robot, b))
-            for b in range(self.batch_size)])
+        if drive is None and self._stepped and self._shared_obstacles():
+            return self._scripted_substeps(robot)
+        return advance_episodes(self.model, self.state, self._substeps, cfg.human_dt,
+                                self.obstacles, drive=drive, robot=robot)
+
+    def predict_humans(self, model: MotionModel, n_substeps: int, dt: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """The humans' (position [B, N, 2] m, velocity [B, N, 2] m/s) after ``n_substeps``
+        substeps of ``dt`` seconds of ``model`` (a separate instance), run on a copy of the
+        crowd; a visible robot keeps its current velocity. The env is left unchanged."""
+        state = self.state.copy()
+        robot = self.robot.copy() if self.robot.visible.any() else None
+        advance_episodes(model, state, n_substeps, dt, self.obstacles, robot=robot)
+        return state.position, state.velocity
 
     def _scripted_substeps(self, robot: RobotState | None) -> np.ndarray:
         """:meth:`_advance_humans` of a scripted crowd through the model's prepared
@@ -640,19 +660,6 @@ class SocialNavCore:
                        self.robot.radius, self.robot.visible, own, seen_robot,
                        others.reshape(b, n, others.shape[2] * len(AGENT_FEATURES)))
         return own, seen_robot, others
-
-
-def _slot(state: CrowdState, b: int) -> CrowdState:
-    return CrowdState(**{k: v[b:b + 1] for k, v in state.__dict__.items()})
-
-
-def _slot_drive(drive: Drive | None, b: int) -> Drive | None:
-    return None if drive is None else Drive(drive.pref_velocity[b:b + 1], drive.given[b:b + 1])
-
-
-def _slot_robot(robot: RobotState, b: int) -> RobotState:
-    return RobotState(robot.position[b:b + 1], robot.velocity[b:b + 1], robot.radius[b:b + 1],
-                      robot.visible[b:b + 1])
 
 
 def _segment_point_distance(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:

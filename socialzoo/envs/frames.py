@@ -30,6 +30,7 @@ from socialzoo.envs.observations import (
     ROBOT_FEATURES,
     ROBOT_SIZE,
 )
+from socialzoo.sim.libm import atan2
 
 __all__ = ["frame_angle", "goal_distance", "to_frame"]
 
@@ -44,8 +45,9 @@ def frame_angle(robot_observation: np.ndarray, frame: str) -> np.ndarray:
     if frame == "robot":
         return obs[..., _R["heading"]].astype(np.float64)
     if frame == "goal":
-        return np.arctan2(obs[..., _R["gy"]] - obs[..., _R["py"]],
-                          obs[..., _R["gx"]] - obs[..., _R["px"]]).astype(np.float64)
+        obs = obs.astype(np.float64)
+        return atan2(obs[..., _R["gy"]] - obs[..., _R["py"]],
+                     obs[..., _R["gx"]] - obs[..., _R["px"]])
     if frame == "world":
         return np.zeros(obs.shape[:-1])
     raise ValueError(f"observation_frame must be 'world', 'robot' or 'goal', got {frame!r}")

@@ -26,7 +26,7 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
   Every human's info then holds ``arrived``, ``collided``, ``success`` (its first goal
   reached without a collision before) and ``time_to_goal`` (s, None until it arrives);
   at the end of an episode ``infos[h]["crowd"]`` holds the crowd metrics of
-  :func:`socialzoo.crowd_metrics.crowd_metrics`.
+  :func:`socialzoo.metrics.crowd.crowd_metrics`.
 * ``infos["robot"]`` holds ``outcome``, ``time``, ``min_distance`` (closest surface distance
   over the step's substeps) and ``discounted_return``; at the end of an episode also
   ``socialzoo``: the study's metrics (:func:`socialzoo.metrics.episode_metrics`; the key
@@ -200,7 +200,7 @@ class SocialNavParallelEnv(ParallelEnv):
         observations = self._observations()
         if terminated or truncated:
             if core.finished_records[0] is not None:
-                from socialzoo.crowd_metrics import crowd_metrics
+                from socialzoo.metrics.crowd import crowd_metrics
 
                 crowd = info_metrics(crowd_metrics(core.finished_records[0], robot=False))
                 for info in infos.values():

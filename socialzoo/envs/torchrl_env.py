@@ -39,7 +39,7 @@ class SocialNavBatchEnv(EnvBase):
         """``config`` or keyword env options (:class:`EnvConfig`'s), ``batch_size`` B
         episodes, slot b first seeded ``seed + b``; ``device``: where the tensors go
         (ValueError naming a malformed value, or CUDA where there is none)."""
-        from socialzoo.devices import resolve_device
+        from socialzoo.utils.devices import resolve_device
 
         device = resolve_device(device)
         if config is not None and options:

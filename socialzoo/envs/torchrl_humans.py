@@ -6,9 +6,10 @@ an agent of the group ``"human"``; slot b starts with ``seed + b`` and auto-rese
 its own stream. Keys:
 
 * ``("human", "observation")`` [B, N, D] float32: each human's policy features
-  (:func:`socialzoo.policies.learned_human.human_features`, ``n_neighbors`` slots);
+  (:func:`socialzoo.envs.goal_frame_features.goal_frame_features`, ``n_neighbors``
+  slots);
 * ``("human", "action")`` [B, N, 2] in [-1, 1]: the intent in the human's goal frame in
-  units of its v0 (:func:`~socialzoo.policies.learned_human.intent_from_action`);
+  units of its v0 (:func:`~socialzoo.envs.goal_frame_features.intent_from_action`);
 * ``("human", "reward")`` [B, N, 1]: the humans' reward (``EnvConfig.human_reward``);
 * ``("human", "success")`` / ``("human", "arrived")`` [B, N, 1] float32: per-human
   bookkeeping (first goal reached without / with an earlier collision);
@@ -32,9 +33,9 @@ from torchrl.envs import EnvBase
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
-from socialzoo.policies.learned_human import (
+from socialzoo.envs.goal_frame_features import (
     ACTION_DIM,
-    human_features,
+    goal_frame_features,
     intent_from_action,
     observation_dim,
 )
@@ -90,8 +91,8 @@ class HumanGroupEnv(EnvBase):
     def _human_obs(self) -> tuple[torch.Tensor, torch.Tensor]:
         own, seen_robot, others = self.core.human_observation(dtype=np.float32)
         own_t = torch.from_numpy(own)
-        feats = human_features(own_t, torch.from_numpy(seen_robot), torch.from_numpy(others),
-                               self.n_neighbors)
+        feats = goal_frame_features(own_t, torch.from_numpy(seen_robot),
+                                    torch.from_numpy(others), self.n_neighbors)
         return own_t, feats
 
     def _group(self, feats: torch.Tensor) -> dict:

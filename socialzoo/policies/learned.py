@@ -2,8 +2,8 @@
 interface.
 
 ``make_policy("sarl", checkpoint="runs/.../checkpoints/best.pt")`` loads a checkpoint
-written by ``train.py`` (see :mod:`socialzoo.rl.checkpoint`) and acts greedily by the
-one-step look-ahead over the 81 actions (:mod:`socialzoo.rl.lookahead`).
+written by ``train.py`` (see :mod:`socialzoo.networks.checkpoint`) and acts greedily by the
+one-step look-ahead over the 81 actions (:mod:`socialzoo.policies.lookahead`).
 
 The humans' next state for the look-ahead: the robot policy interface only sees the
 observation, so by default the policy predicts it at constant velocity (CrowdNav's
@@ -13,7 +13,7 @@ crowd's motion model as the reference's test runs did.
 
 The static obstacles the robot sees are neighbours like the humans (rows after them,
 velocity 0): the value network takes them as static humans, the look-ahead keeps them
-still and its reward counts them like humans (:mod:`socialzoo.rl.lookahead`).
+still and its reward counts them like humans (:mod:`socialzoo.policies.lookahead`).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ import torch
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.observations import RobotObservation, robot_parts
+from socialzoo.networks.cadrl import CADRLValueNet
+from socialzoo.networks.joint_state import joint_state
+from socialzoo.networks.lstm_rl import LSTMRLValueNet
+from socialzoo.networks.sarl import SARLValueNet
 from socialzoo.policies.base import RobotPolicy, register_policy
-from socialzoo.policies.cadrl import CADRLValueNet
-from socialzoo.policies.joint_state import joint_state
-from socialzoo.policies.lstm_rl import LSTMRLValueNet
-from socialzoo.policies.sarl import SARLValueNet
 
 VALUE_NETWORKS = {"cadrl": CADRLValueNet, "sarl": SARLValueNet, "lstm_rl_value": LSTMRLValueNet}
 
@@ -52,8 +52,8 @@ class LearnedValuePolicy(RobotPolicy):
 
     def __init__(self, checkpoint: str | None = None, predictor: str = "constant_velocity",
                  network: torch.nn.Module | None = None) -> None:
-        from socialzoo.rl.checkpoint import load_checkpoint, network_from_checkpoint
-        from socialzoo.rl.lookahead import check_predictor
+        from socialzoo.networks.checkpoint import load_checkpoint, network_from_checkpoint
+        from socialzoo.policies.lookahead import check_predictor
 
         check_predictor(predictor)
         self.predictor_name = predictor
@@ -79,7 +79,7 @@ class LearnedValuePolicy(RobotPolicy):
 
     def reset(self, config: EnvConfig, seed: int | None = None) -> None:
         super().reset(config, seed)
-        from socialzoo.rl.lookahead import HumanPredictor, LookaheadPlanner
+        from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 
         if config.n_humans + config.n_obstacle_rows < 1:
             raise ValueError(f"policy {self.name!r} scores robot-neighbour pairs: it needs "

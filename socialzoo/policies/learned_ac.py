@@ -1,6 +1,6 @@
 """The trained actor-critic LSTM-RL robot policy ("lstm_rl") and its action frame.
 
-The policy head of :class:`~socialzoo.policies.lstm_rl.LSTMRLActorCritic` scores the 81
+The policy head of :class:`~socialzoo.networks.lstm_rl.LSTMRLActorCritic` scores the 81
 actions of :func:`~socialzoo.envs.robot.discrete_action_set` *in the joint state's
 rotated frame* (x from the robot toward its goal): index 1 + 5 k + i is speed i at the
 angle 2 pi k / 16 from the goal direction, index 1 (k = 0) heads straight for the goal.
@@ -26,8 +26,8 @@ from socialzoo.envs.observations import (
     robot_parts,
 )
 from socialzoo.envs.robot import discrete_action_set
+from socialzoo.networks.lstm_rl import LSTMRLActorCritic, padded_joint_state
 from socialzoo.policies.base import RobotPolicy, register_policy
-from socialzoo.policies.lstm_rl import LSTMRLActorCritic, padded_joint_state
 
 
 @lru_cache(maxsize=8)
@@ -78,7 +78,7 @@ class LSTMRLPolicy(RobotPolicy):
 
     def __init__(self, checkpoint: str | None = None,
                  network: torch.nn.Module | None = None) -> None:
-        from socialzoo.rl.checkpoint import load_checkpoint, network_from_checkpoint
+        from socialzoo.networks.checkpoint import load_checkpoint, network_from_checkpoint
 
         self.checkpoint_data = None
         if network is None:

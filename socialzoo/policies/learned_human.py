@@ -1,128 +1,47 @@
-"""The learned crowd: observation features, the shared human actor, and the env driver.
+"""The learned crowd: one trained actor driving the env's learned humans.
 
-One shared-parameter policy drives every learned human (the ``human`` group). Per human it
-reads a fixed-size feature vector built from that human's env observation (its parts
-``self`` [10], ``robot`` [6] and ``others`` [N-1, 7], see
-:func:`socialzoo.envs.split_human_observation`), in its **goal frame** (x toward its
-current goal, y to its left), so the same weights run at any crowd size:
-
-* own (5): distance to its goal (m), its velocity (vx', vy', m/s), v0 (m/s), radius (m);
-* its ``n_neighbors`` nearest agents (other humans and the robot when seen), nearest
-  surface first, 7 each: relative position (2, m), relative velocity (2, m/s), the sum
-  of radii (m), the surface distance (m), and 1 (0 for the zero padding when fewer
-  agents are around).
-
-Action (:data:`ACTION_DIM` = 2): the intent in the goal frame in units of v0, in [-1, 1]^2
-(a tanh-normal's support); :func:`intent_from_action` turns it into the preferred
-velocity (m/s, world frame) the env applies (norm clipped to v0, so the motion model's
-dynamics still act underneath). :class:`LearnedCrowd` (``EnvConfig(human_policy="learned",
-human_checkpoint=PATH)``) drives the env's learned humans with the actor's deterministic
-action tanh(loc).
+One shared-parameter policy drives every learned human (the ``human`` group), reading each
+human's goal-frame features (:mod:`socialzoo.envs.goal_frame_features`) and giving its
+intent (goal frame, units of v0). :class:`LearnedCrowd` is the env's crowd controller for
+``EnvConfig(human_policy="learned", human_checkpoint=PATH)`` (registered by the
+``socialzoo`` package, :mod:`socialzoo.envs.crowd_control`); it acts with the actor's
+deterministic action tanh(loc).
 """
 
 from __future__ import annotations
 
 import os
-from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
-from socialzoo.envs.core import AGENT_FEATURES, HUMAN_ROBOT_FEATURES, HUMAN_SELF_FEATURES
+from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.goal_frame_features import (  # noqa: F401  (re-exported: the earlier layout)
+    ACTION_DIM,
+    FEATURE_VERSION,
+    NEIGHBOR_DIM,
+    OWN_DIM,
+    goal_frame,
+    goal_frame_features,
+    intent_from_action,
+    observation_dim,
+    observation_layout,
+)
+from socialzoo.networks.crowd_actor import (
+    POLICY,  # noqa: F401  (re-exported: the earlier layout)
+    actor_from_checkpoint,
+    load_human_checkpoint,
+)
 
-#: The feature layout a learned-human checkpoint was trained with (checked on load).
-FEATURE_VERSION = "goal_frame_knn_v1"
-OWN_DIM = 5
-NEIGHBOR_DIM = 7
-ACTION_DIM = 2
-POLICY = "learned_human"
-
-_S = {name: i for i, name in enumerate(HUMAN_SELF_FEATURES)}
-_A = {name: i for i, name in enumerate(AGENT_FEATURES)}
-_R = {name: i for i, name in enumerate(HUMAN_ROBOT_FEATURES)}
-
-
-def observation_dim(n_neighbors: int) -> int:
-    """Length of a human's feature vector with ``n_neighbors`` neighbour slots."""
-    return OWN_DIM + NEIGHBOR_DIM * n_neighbors
-
-
-def observation_layout(n_neighbors: int) -> dict[str, Any]:
-    """What a checkpoint records about the features its actor reads."""
-    return {"features": FEATURE_VERSION, "n_neighbors": int(n_neighbors),
-            "dim": observation_dim(n_neighbors), "action": "goal_frame_v0_units"}
-
-
-def goal_frame(own: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(e, d): unit vector [..., 2] toward the goal (the heading where the human stands on
-    it) and the distance [...] (m), from self-features [..., 10]."""
-    offset = own[..., [_S["gx"], _S["gy"]]] - own[..., [_S["px"], _S["py"]]]
-    dist = torch.linalg.vector_norm(offset, dim=-1)
-    heading = own[..., _S["heading"]]
-    fallback = torch.stack([torch.cos(heading), torch.sin(heading)], dim=-1)
-    e = torch.where((dist > 1e-6)[..., None], offset / dist.clamp_min(1e-6)[..., None], fallback)
-    return e, dist
-
-
-def _rotate(vec: torch.Tensor, e: torch.Tensor) -> torch.Tensor:
-    """World vectors [..., 2] into the frame whose x axis is e ([..., 2], broadcast)."""
-    return torch.stack([vec[..., 0] * e[..., 0] + vec[..., 1] * e[..., 1],
-                        -vec[..., 0] * e[..., 1] + vec[..., 1] * e[..., 0]], dim=-1)
-
-
-def human_features(own: torch.Tensor, seen_robot: torch.Tensor, others: torch.Tensor,
-                   n_neighbors: int) -> torch.Tensor:
-    """Feature vectors [..., D] (see the module docstring) from the env's human
-    observation parts ``own`` [..., 10], ``seen_robot`` [..., 6], ``others`` [..., M, 7]."""
-    own, seen_robot, others = own.float(), seen_robot.float(), others.float()
-    e, dist = goal_frame(own)
-    pos = own[..., [_S["px"], _S["py"]]]
-    vel = own[..., [_S["vx"], _S["vy"]]]
-    radius = own[..., _S["radius"]]
-    mine = torch.cat([dist[..., None], _rotate(vel, e), own[..., _S["v_max"], None],
-                      radius[..., None]], dim=-1)
-    # candidates: the other humans, then the robot (present only when seen)
-    robot = torch.cat([seen_robot[..., [_R["px"], _R["py"], _R["vx"], _R["vy"]]],
-                       seen_robot[..., _R["radius"], None]], dim=-1)
-    humans = others[..., [_A["px"], _A["py"], _A["vx"], _A["vy"], _A["radius"]]]
-    cand = torch.cat([humans, robot[..., None, :]], dim=-2)  # [..., M+1, 5]
-    present = torch.cat([torch.ones_like(others[..., 0]), seen_robot[..., _R["visible"], None]],
-                        dim=-1) > 0.5
-    rel_p = cand[..., 0:2] - pos[..., None, :]
-    rel_v = cand[..., 2:4] - vel[..., None, :]
-    radii = cand[..., 4] + radius[..., None]
-    surface = torch.linalg.vector_norm(rel_p, dim=-1) - radii
-    e_c = e[..., None, :]
-    slots = torch.cat([_rotate(rel_p, e_c), _rotate(rel_v, e_c), radii[..., None],
-                       surface[..., None], torch.ones_like(surface)[..., None]], dim=-1)
-    slots = torch.where(present[..., None], slots, torch.zeros_like(slots))
-    key = torch.where(present, surface, torch.full_like(surface, torch.inf))
-    m = cand.shape[-2]
-    if m < n_neighbors:  # pad to n_neighbors slots
-        pad = n_neighbors - m
-        slots = torch.cat([slots, slots.new_zeros(*slots.shape[:-2], pad, NEIGHBOR_DIM)], dim=-2)
-        key = torch.cat([key, key.new_full((*key.shape[:-1], pad), torch.inf)], dim=-1)
-    order = torch.argsort(key, dim=-1, stable=True)[..., :n_neighbors]
-    nearest = torch.gather(slots, -2, order[..., None].expand(*order.shape, NEIGHBOR_DIM))
-    return torch.cat([mine, nearest.flatten(-2)], dim=-1)
-
-
-def intent_from_action(action: torch.Tensor, own: torch.Tensor) -> torch.Tensor:
-    """Preferred velocities [..., 2] (m/s, world frame) of goal-frame actions [..., 2] in
-    units of v0 (the env clips the norm to v0)."""
-    e, _ = goal_frame(own.float())
-    v0 = own[..., _S["v_max"]].float()[..., None]
-    a = action.float()
-    world = torch.stack([a[..., 0] * e[..., 0] - a[..., 1] * e[..., 1],
-                         a[..., 0] * e[..., 1] + a[..., 1] * e[..., 0]], dim=-1)
-    return world * v0
+#: The earlier name of :func:`~socialzoo.envs.goal_frame_features.goal_frame_features`.
+human_features = goal_frame_features
 
 
 class LearnedCrowd:
     """Drives the env's learned humans with a trained actor (deterministic: tanh(loc)).
 
-    Built by the env core from ``EnvConfig.human_checkpoint``; :meth:`intent` maps the
+    Built from ``EnvConfig.human_checkpoint`` (:meth:`from_config`); :meth:`intent` maps the
     env's human observation [B, N, ...] to preferred velocities [B, N, 2] (m/s) for every
     human at once.
     """
@@ -133,21 +52,25 @@ class LearnedCrowd:
         self.source = source
 
     @classmethod
-    def from_checkpoint(cls, path: str | os.PathLike, config=None) -> LearnedCrowd:
+    def from_checkpoint(cls, path: str | os.PathLike) -> LearnedCrowd:
         """Load a learned-human checkpoint; ValueError when it is not one, or was trained
         for another feature layout."""
-        from socialzoo.rl.mappo import actor_from_checkpoint, load_human_checkpoint
-
         data = load_human_checkpoint(path)
         actor, n_neighbors = actor_from_checkpoint(data)
         return cls(actor, n_neighbors, source=str(path))
+
+    @classmethod
+    def from_config(cls, config: EnvConfig) -> LearnedCrowd:
+        """The crowd of ``config.human_checkpoint`` (the env's crowd-controller factory)."""
+        return cls.from_checkpoint(config.human_checkpoint)
 
     @torch.no_grad()
     def intent(self, own: np.ndarray, seen_robot: np.ndarray, others: np.ndarray
                ) -> np.ndarray:
         """[B, N, 2] preferred velocities (m/s) for every human (float64)."""
         own_t = torch.as_tensor(own, dtype=torch.float32)
-        feats = human_features(own_t, torch.as_tensor(seen_robot, dtype=torch.float32),
-                               torch.as_tensor(others, dtype=torch.float32), self.n_neighbors)
+        feats = goal_frame_features(own_t, torch.as_tensor(seen_robot, dtype=torch.float32),
+                                    torch.as_tensor(others, dtype=torch.float32),
+                                    self.n_neighbors)
         action = self.actor(feats)
         return intent_from_action(action, own_t).double().numpy()

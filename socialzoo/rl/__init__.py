@@ -1,6 +1,6 @@
 """Value-based learning (CrowdNav lineage) with torchrl: CADRL and SARL.
 
-* :mod:`~socialzoo.rl.lookahead` — one-step look-ahead over the 81 actions, one forward
+* :mod:`~socialzoo.policies.lookahead` — one-step look-ahead over the 81 actions, one forward
   pass for all actions × humans; human prediction by the crowd's model or constant
   velocity; ε-greedy; the torchrl actor module.
 * :mod:`~socialzoo.rl.episodes` — training / validation episodes, the imitation
@@ -10,7 +10,7 @@
 * :mod:`~socialzoo.rl.memory` — the replay memory (torchrl ``ReplayBuffer``, 100,000).
 * :mod:`~socialzoo.rl.loss` — the value loss (torchrl ``LossModule``), value targets.
 * :mod:`~socialzoo.rl.optim` — momentum SGD over one flat parameter buffer.
-* :mod:`~socialzoo.rl.checkpoint` — the versioned checkpoint format.
+* :mod:`~socialzoo.networks.checkpoint` — the versioned checkpoint format.
 * :mod:`~socialzoo.rl.trainer` — imitation learning, the RL schedule, logging, resume
   (what ``train.py`` runs).
 """

@@ -36,12 +36,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from socialzoo.io import atomic_write_text
+from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
+from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
-from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
-from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.trainer import RunBase, RunLog, TrainSettings, _plain, _write_csv, summarize
+from socialzoo.utils.io import atomic_write_text
 
 
 def _demonstrations(settings: TrainSettings, indices: list[int]) -> list[EpisodeData]:

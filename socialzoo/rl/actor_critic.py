@@ -1,7 +1,7 @@
 """On-policy actor-critic learning of LSTM-RL with torchrl: imitation, rollouts, PPO.
 
 The study describes LSTM-RL as an actor-critic: one network
-(:class:`~socialzoo.policies.lstm_rl.LSTMRLActorCritic`) with a value head V(s) and a
+(:class:`~socialzoo.networks.lstm_rl.LSTMRLActorCritic`) with a value head V(s) and a
 categorical policy over the 81 discrete actions, stochastic in training and greedy
 (arg-max) at test time. This module trains it:
 
@@ -49,7 +49,7 @@ samples its actions with one uniform draw per step from its own stream
 minibatch order comes from the learner's generator, saved by :meth:`state_dict`.
 
 No humans (``n_humans = 0``): joint states carry one padding row (see
-:func:`~socialzoo.policies.lstm_rl.padded_joint_state`) and the LSTM's hidden state is
+:func:`~socialzoo.networks.lstm_rl.padded_joint_state`) and the LSTM's hidden state is
 0. Imitation needs N >= 1: a demonstration's joint states hold the robot features only
 in their human rows.
 """
@@ -74,8 +74,8 @@ from torchrl.objectives.value import GAE
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
 from socialzoo.envs.reward import NONE, OUTCOME_NAMES
+from socialzoo.networks.lstm_rl import LSTMRLActorCritic, padded_joint_state
 from socialzoo.policies.learned_ac import nearest_action, world_velocity
-from socialzoo.policies.lstm_rl import LSTMRLActorCritic, padded_joint_state
 from socialzoo.rl.episodes import PHASES, EpisodeData, discounted_returns, episode_seed
 
 LOG_PROB_KEY = "sample_log_prob"
@@ -229,7 +229,7 @@ class ActorCriticLearner:
     def __init__(self, network: LSTMRLActorCritic, config: EnvConfig,
                  settings: ActorCriticSettings | None = None, seed: int = 0,
                  device: str | torch.device = "cpu") -> None:
-        from socialzoo.devices import resolve_device
+        from socialzoo.utils.devices import resolve_device
 
         if not isinstance(network, LSTMRLActorCritic):
             raise ValueError(f"the actor-critic learner trains an LSTMRLActorCritic, got "
@@ -476,7 +476,7 @@ class ActorCriticLearner:
     def state_dict(self) -> dict:
         """Network weights, Adam state, minibatch generator and settings (plain values, CPU
         tensors)."""
-        from socialzoo.devices import cpu_copy
+        from socialzoo.utils.devices import cpu_copy
 
         return {"network": cpu_copy(dict(self.network.state_dict())),
                 "optimizer": cpu_copy(copy.deepcopy(self.optimizer.state_dict())),

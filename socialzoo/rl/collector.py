@@ -33,6 +33,7 @@ from torchrl.collectors import BaseCollector
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.reward import OUTCOME_NAMES
 from socialzoo.envs.torchrl_env import SocialNavBatchEnv
+from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 from socialzoo.rl.episodes import (
     EpisodeData,
     episode_seed,
@@ -40,7 +41,7 @@ from socialzoo.rl.episodes import (
     run_demonstrations,
     run_episode,
 )
-from socialzoo.rl.lookahead import HumanPredictor, LookaheadActor, LookaheadPlanner
+from socialzoo.rl.lookahead import LookaheadActor
 
 
 def episode_to_tensordict(ep: EpisodeData) -> TensorDict:
@@ -63,7 +64,7 @@ class EpisodeCollector(BaseCollector):
         config: the training env's options (discrete actions, look-ahead reward).
         network: the value network the actor uses (weights via ``update_policy_weights_``).
         seed: run seed; episode k is seeded ``episode_seed(seed, "train", k)``.
-        predictor: "model" or "constant_velocity" (see :mod:`socialzoo.rl.lookahead`).
+        predictor: "model" or "constant_velocity" (see :mod:`socialzoo.policies.lookahead`).
         epsilon: ε for episode k (callable), used by the iterator.
         use_rollout: collect with ``env.rollout`` instead of stepping the engine.
     """

@@ -17,9 +17,9 @@ import torch
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
 from socialzoo.envs.reward import NONE, OUTCOME_NAMES
-from socialzoo.policies.joint_state import joint_state
+from socialzoo.networks.joint_state import joint_state
 from socialzoo.rl.lookahead import LookaheadActor
-from socialzoo.sim import CrowdState, make_model
+from socialzoo.sim import CrowdState, advance_episodes, make_model
 
 PHASES = {"il": 1, "train": 2, "val": 3, "test": 4}
 
@@ -173,14 +173,7 @@ class ModelDemonstrator:
                               for k in s.__dict__})
         joint.radius[:, :-1] += self.safety_space
         start = joint.position[:, -1].copy()
-        if all(o is core.obstacles[0] for o in core.obstacles) or core.batch_size == 1:
-            self.model.advance(joint, cfg.substeps, cfg.human_dt, core.obstacles[0])
-        else:
-            for b in range(core.batch_size):
-                one = CrowdState(**{k: v[b:b + 1] for k, v in joint.__dict__.items()})
-                self.model.advance(one, cfg.substeps, cfg.human_dt, core.obstacles[b])
-                for k, v in one.__dict__.items():
-                    getattr(joint, k)[b] = v[0]
+        advance_episodes(self.model, joint, cfg.substeps, cfg.human_dt, core.obstacles)
         for k in ("velocity", "heading", "angular_velocity", "body_velocity"):
             getattr(a, k)[:, 0] = getattr(joint, k)[:, -1]
         velocity = (joint.position[:, -1] - start) / cfg.robot_step

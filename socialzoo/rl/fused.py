@@ -3,8 +3,8 @@
 The reference schedule is a million optimizer batches; on a CPU each is a few milliseconds
 of small matrix products, and autograd's bookkeeping (saving inputs, ReLU masks as
 boolean tensors, one node per operation) costs a large share on top. :class:`SARLLossGrad`
-evaluates the MSE value loss of a :class:`~socialzoo.policies.sarl.SARLValueNet` by its
-:meth:`~socialzoo.policies.sarl.SARLValueNet.trace` (the fast forward, keeping its
+evaluates the MSE value loss of a :class:`~socialzoo.networks.sarl.SARLValueNet` by its
+:meth:`~socialzoo.networks.sarl.SARLValueNet.trace` (the fast forward, keeping its
 intermediates) and back-propagates through it with plain tensor operations under
 ``no_grad``:
 
@@ -18,23 +18,18 @@ intermediates) and back-propagates through it with plain tensor operations under
 The result equals autograd's to float32 round-off (tested); :func:`fused_loss_grad`
 returns ``None`` for networks it does not cover, and callers fall back to autograd.
 
-:func:`flush_denormals` is the other half of the speed: float32 values below 1.2e-38
-(denormals) appear in the gradients and momentum of a value network as it converges, and
-each operation on one costs ~100x a normal one on x86, which made the update 1.6-5x slower
-in our measurements. The learner's updates and the networks' forward passes for action
-selection run with denormals flushed to zero (a change of at most 1.2e-38 per value).
+:func:`~socialzoo.networks.numerics.flush_denormals` (float32 denormals flushed to zero) is
+the other half of the speed.
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
-
 import torch
 from torch import nn
 
-from socialzoo.policies.joint_state import ROBOT_STATE_DIM
-from socialzoo.policies.sarl import SARLValueNet
+from socialzoo.networks.joint_state import ROBOT_STATE_DIM
+from socialzoo.networks.numerics import flush_denormals  # noqa: F401  (the earlier layout)
+from socialzoo.networks.sarl import SARLValueNet
 
 
 class SARLLossGrad:
@@ -116,28 +111,6 @@ class SARLLossGrad:
             if i:
                 dz = torch.mm(dz, layer.weight).mul_(inp.sign())
         return loss
-
-
-_flush_depth = 0
-
-
-@contextlib.contextmanager
-def flush_denormals() -> Iterator[None]:
-    """Within the block, torch's CPU float ops on this thread flush denormals to zero.
-
-    (``torch.set_flush_denormal``, i.e. the FTZ/DAZ flags of the calling thread; they also
-    apply to numba code on that thread, so only torch work is put inside.) Nestable.
-    """
-    global _flush_depth
-    if _flush_depth == 0:
-        torch.set_flush_denormal(True)
-    _flush_depth += 1
-    try:
-        yield
-    finally:
-        _flush_depth -= 1
-        if _flush_depth == 0:
-            torch.set_flush_denormal(False)
 
 
 def fused_loss_grad(network: nn.Module) -> SARLLossGrad | None:

@@ -33,21 +33,15 @@ import numpy as np
 import torch
 from torchrl.collectors import Collector
 
-from socialzoo.devices import cpu_copy, resolve_device
 from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.goal_frame_features import goal_frame_features, intent_from_action
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
-from socialzoo.io import atomic_write_text
-from socialzoo.policies.learned_human import human_features, intent_from_action
-from socialzoo.rl.mappo import (
-    CRITICS,
+from socialzoo.networks.crowd_actor import (
     actor_from_checkpoint,
-    advantages,
-    build_actor,
-    build_critic,
-    build_loss,
     load_human_checkpoint,
     save_human_checkpoint,
 )
+from socialzoo.rl.mappo import CRITICS, advantages, build_actor, build_critic, build_loss
 from socialzoo.run_identity import (
     CONFIG_SECTIONS,
     RunIdentity,
@@ -61,6 +55,8 @@ from socialzoo.run_identity import (
     summary_stamp,
     top_level_env_options,
 )
+from socialzoo.utils.devices import cpu_copy, resolve_device
+from socialzoo.utils.io import atomic_write_text
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
               "episode_return", "loss_objective", "loss_critic", "entropy", "fps")
@@ -134,7 +130,7 @@ class HumanTrainSettings:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         check_field_types(self, "mappo.")
-        from socialzoo.devices import resolve_device
+        from socialzoo.utils.devices import resolve_device
 
         resolve_device(self.device)
         if isinstance(self.hidden, str) or not isinstance(self.hidden, Sequence) \
@@ -449,8 +445,8 @@ def evaluate_crowd(checkpoint: str | Path, env_config: EnvConfig, episodes: int,
         while not finished.all():
             own, seen, others = core.human_observation(dtype=np.float32)
             own_t = torch.from_numpy(own)
-            feats = human_features(own_t, torch.from_numpy(seen), torch.from_numpy(others),
-                                   k_neighbors)
+            feats = goal_frame_features(own_t, torch.from_numpy(seen), torch.from_numpy(others),
+                                        k_neighbors)
             intent = intent_from_action(actor(feats), own_t).double().numpy()
             result = core.step(env._robot_actions(), intent, given)
             for b in np.flatnonzero((result.terminated | result.truncated) & ~finished):

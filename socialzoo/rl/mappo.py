@@ -11,31 +11,30 @@
 * **Loss**: torchrl's ``ClipPPOLoss`` on the group keys, advantages by ``GAE`` (the
   episode's shared done flag expanded to every human).
 
-Checkpoints (:func:`save_human_checkpoint`) use :mod:`socialzoo.rl.checkpoint`'s format
+Checkpoints (:func:`save_human_checkpoint`) use :mod:`socialzoo.networks.checkpoint`'s format
 with ``policy="learned_human"`` and a ``human_observation_layout``
 (:func:`socialzoo.policies.learned_human.observation_layout`) that loading checks.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
-from typing import Any
 
 import torch
 from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
-from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
+from torchrl.modules import ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from socialzoo.policies.learned_human import (
-    ACTION_DIM,
-    FEATURE_VERSION,
-    POLICY,
-    observation_dim,
-    observation_layout,
+from socialzoo.envs.goal_frame_features import observation_dim
+from socialzoo.networks.crowd_actor import (  # noqa: F401  (re-exported: the earlier layout)
+    DeterministicActor,
+    actor_from_checkpoint,
+    actor_network,
+    crowd_mlp,
+    load_human_checkpoint,
+    save_human_checkpoint,
 )
-from socialzoo.rl.checkpoint import check_weights, load_checkpoint, save_checkpoint
 
 GROUP = "human"
 OBS = (GROUP, "observation")
@@ -46,21 +45,6 @@ REWARD = (GROUP, "reward")
 DONE = (GROUP, "done")
 TERMINATED = (GROUP, "terminated")
 CRITICS = ("mappo", "ippo")
-
-
-def _mlp(n_in: int, n_out: int, n_agents: int, hidden: Sequence[int], centralized: bool
-         ) -> MultiAgentMLP:
-    hidden = [int(h) for h in hidden]
-    if not hidden or any(h < 1 for h in hidden):
-        raise ValueError(f"hidden must be a non-empty list of widths >= 1, got {hidden!r}")
-    return MultiAgentMLP(n_agent_inputs=n_in, n_agent_outputs=n_out, n_agents=n_agents,
-                         centralized=centralized, share_params=True, depth=len(hidden),
-                         num_cells=hidden, activation_class=nn.Tanh)
-
-
-def actor_network(n_agents: int, n_neighbors: int, hidden: Sequence[int]) -> MultiAgentMLP:
-    """The shared decentralised actor MLP: [..., n_agents, D] -> [..., n_agents, 4]."""
-    return _mlp(observation_dim(n_neighbors), 2 * ACTION_DIM, n_agents, hidden, False)
 
 
 def build_actor(n_agents: int, n_neighbors: int = 4, hidden: Sequence[int] = (128, 128)
@@ -80,7 +64,7 @@ def build_critic(n_agents: int, n_neighbors: int = 4, hidden: Sequence[int] = (1
     """The value network over the ``human`` group: centralised ("mappo") or not ("ippo")."""
     if critic not in CRITICS:
         raise ValueError(f"critic must be one of {CRITICS}, got {critic!r}")
-    net = _mlp(observation_dim(n_neighbors), 1, n_agents, hidden, critic == "mappo")
+    net = crowd_mlp(observation_dim(n_neighbors), 1, n_agents, hidden, critic == "mappo")
     return TensorDictModule(net, in_keys=[OBS], out_keys=[VALUE])
 
 
@@ -118,66 +102,6 @@ def advantages(loss: ClipPPOLoss, batch, normalize: bool = True) -> None:
     if normalize:
         adv = batch.get(loss.tensor_keys.advantage)
         batch.set(loss.tensor_keys.advantage, (adv - adv.mean()) / adv.std().clamp_min(1e-6))
-
-
-class DeterministicActor(nn.Module):
-    """The actor's deterministic action tanh(loc) for features [..., D] of any number of
-    humans (the shared MLP applied to each one)."""
-
-    def __init__(self, net: MultiAgentMLP) -> None:
-        super().__init__()
-        self.net = net
-
-    def forward(self, features: torch.Tensor) -> torch.Tensor:
-        flat = features.reshape(-1, 1, features.shape[-1])
-        out = self.net(flat).reshape(*features.shape[:-1], 2 * ACTION_DIM)
-        return torch.tanh(out[..., :ACTION_DIM])
-
-
-def save_human_checkpoint(path: str | os.PathLike, actor_weights: dict[str, torch.Tensor],
-                          *, n_neighbors: int, hidden: Sequence[int], n_agents: int,
-                          payload: dict[str, Any]) -> None:
-    """Write a learned-human checkpoint (``policy="learned_human"``). ``actor_weights`` is
-    the state dict of the actor's ``MultiAgentMLP``."""
-    save_checkpoint(path, {
-        "policy": POLICY,
-        "network": {"kind": POLICY, "dims": {"n_neighbors": int(n_neighbors),
-                                             "hidden": [int(h) for h in hidden],
-                                             "n_agents": int(n_agents)}},
-        "human_observation_layout": observation_layout(n_neighbors),
-        "weights": {k: v.detach().cpu().clone() for k, v in actor_weights.items()},
-        **payload,
-    })
-
-
-def load_human_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
-    """Read a learned-human checkpoint; ValueError when it holds another policy or was
-    trained for another feature layout (naming the difference)."""
-    data = load_checkpoint(path, verify_weights=False)
-    if data.get("policy") != POLICY:
-        raise ValueError(f"checkpoint {str(path)!r} holds policy {data.get('policy')!r}, not a "
-                         f"learned crowd ({POLICY!r}: train.py +experiment=learned_humans)")
-    layout = data.get("human_observation_layout") or {}
-    dims = (data.get("network") or {}).get("dims") or {}
-    expected = observation_layout(int(dims.get("n_neighbors", -1)))
-    if layout != expected or layout.get("features") != FEATURE_VERSION:
-        raise ValueError(f"checkpoint {str(path)!r} was trained for human observation layout "
-                         f"{layout!r}; this socialzoo reads {FEATURE_VERSION!r} layouts like "
-                         f"{expected!r}")
-    check_weights(data, f"checkpoint {str(path)!r}")
-    return data
-
-
-def actor_from_checkpoint(data: dict[str, Any]) -> tuple[DeterministicActor, int]:
-    """(deterministic actor, n_neighbors) of a loaded learned-human checkpoint."""
-    dims = data["network"]["dims"]
-    net = actor_network(1, int(dims["n_neighbors"]), dims["hidden"])
-    try:
-        net.load_state_dict(data["weights"])
-    except RuntimeError as exc:
-        raise ValueError(f"learned-human checkpoint weights do not fit its network {dims}: "
-                         f"{exc}") from None
-    return DeterministicActor(net).eval(), int(dims["n_neighbors"])
 
 
 __all__ = ["ACTION", "CRITICS", "GROUP", "OBS", "DeterministicActor", "actor_from_checkpoint",

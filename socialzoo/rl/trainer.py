@@ -46,15 +46,12 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from socialzoo.devices import cpu_copy, resolve_device
 from socialzoo.envs.config import EnvConfig
-from socialzoo.io import atomic_write_text
-from socialzoo.machine import StealMeter
+from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
+from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticSettings
-from socialzoo.rl.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.rl.collector import CollectorSpec, InlineCollector, ProcessCollector, flat_weights
 from socialzoo.rl.episodes import EpisodeData, discounted_returns, episode_seed
-from socialzoo.rl.fused import flush_denormals
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
@@ -72,6 +69,9 @@ from socialzoo.run_identity import (
     summary_stamp,
     top_level_env_options,
 )
+from socialzoo.utils.devices import cpu_copy, resolve_device
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter
 
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
 #: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.

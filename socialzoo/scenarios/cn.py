@@ -14,6 +14,7 @@ from socialzoo.scenarios.base import (
     packing_limit,
     register_scenario,
 )
+from socialzoo.sim.libm import atan2
 
 
 @register_scenario("cn")
@@ -88,7 +89,7 @@ class CrowdNavigation(Scenario):
         for i in range(n):
             position[i] = placer.place(i, float(radius[i]), propose, rng)
             placer.block(position[i], radius[i], self.min_separation)
-        angle = np.arctan2(position[:, 1], position[:, 0])
+        angle = atan2(position[:, 1], position[:, 0])
         angle = angle + rng.uniform(-self.goal_spread, self.goal_spread, n)
         goals = self._polar(angle, np.full(n, float(self.circle_radius)))[:, None, :]
         return self._layout(self.robot_start, self.robot_goal, position, goals, radius, v_max)
@@ -102,7 +103,7 @@ class CrowdNavigation(Scenario):
         k = int(arrived.sum())
         if k:
             old = layout.goal[arrived]
-            angle = np.arctan2(old[:, 1], old[:, 0])
+            angle = atan2(old[:, 1], old[:, 0])
             angle = angle + rng.uniform(-self.goal_spread, self.goal_spread, k)
             new = self._polar(angle, rng.uniform(0.0, self.circle_radius, k))
             layout.goal[arrived] = new

@@ -9,7 +9,13 @@ are float64 and batched over B independent crowds.
 from socialzoo.sim import force_models as _force_models  # noqa: F401  (registers models)
 from socialzoo.sim import orca as _orca  # noqa: F401  (registers "orca")
 from socialzoo.sim.mixed import MixedModel, make_crowd_model
-from socialzoo.sim.models import MODELS, MotionModel, make_model, register_model
+from socialzoo.sim.models import (
+    MODELS,
+    MotionModel,
+    advance_episodes,
+    make_model,
+    register_model,
+)
 from socialzoo.sim.obstacles import PackedObstacles, circle_to_polygon, pack_obstacles
 from socialzoo.sim.rollout import rollout
 from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState, wrap_angle
@@ -24,6 +30,7 @@ __all__ = [
     "PackedObstacles",
     "Recorder",
     "RobotState",
+    "advance_episodes",
     "circle_to_polygon",
     "make_crowd_model",
     "make_model",

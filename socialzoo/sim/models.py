@@ -15,11 +15,12 @@ from __future__ import annotations
 import math
 import numbers
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import ClassVar
 
 import numpy as np
 
+from socialzoo.sim.libm import atan2
 from socialzoo.sim.obstacles import PackedObstacles
 from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState
 
@@ -82,7 +83,7 @@ class MotionModel(ABC):
             return
         vx, vy = state.velocity[..., 0], state.velocity[..., 1]
         moving = vx * vx + vy * vy > 1e-24
-        state.heading = np.where(moving, np.arctan2(vy, vx), state.heading)
+        state.heading = np.where(moving, atan2(vy, vx), state.heading)
 
     def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
                         v_max: np.ndarray) -> np.ndarray:
@@ -144,6 +145,24 @@ class MotionModel(ABC):
             [B] smallest robot-human surface distance (m) after any substep (negative
             when overlapping; +inf without a robot or humans).
         """
+
+
+def advance_episodes(model: MotionModel, state: CrowdState, n_substeps: int, dt: float,
+                     obstacles: Sequence[PackedObstacles], drive: Drive | None = None,
+                     robot: RobotState | None = None) -> np.ndarray:
+    """:meth:`MotionModel.advance` for B crowds that may each have their own obstacles
+    (``obstacles[b]``, e.g. CCSO's discs drawn per episode): one batched call when they
+    share one set (or have none, or B = 1), else one call per crowd on views of its slot.
+    In place; returns [B] the smallest robot-human surface distance (m)."""
+    first = obstacles[0]
+    if (state.batch_size == 1 or all(o is first for o in obstacles)
+            or not any(len(o) for o in obstacles)):
+        return model.advance(state, n_substeps, dt, first, drive=drive, robot=robot)
+    return np.concatenate([
+        model.advance(state.slot(b), n_substeps, dt, obstacles[b],
+                      drive=None if drive is None else drive.slot(b),
+                      robot=None if robot is None else robot.slot(b))
+        for b in range(state.batch_size)])
 
 
 class SteppedModel(MotionModel):

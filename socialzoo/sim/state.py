@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
+from socialzoo.sim.libm import atan2
+
 REQUIRED_INIT_KEYS = ("position", "velocity", "goal", "radius", "v_max")
 OPTIONAL_INIT_KEYS = ("heading", "angular_velocity")
 
@@ -79,12 +81,15 @@ class CrowdState:
     def copy(self) -> CrowdState:
         return CrowdState(**{k: v.copy() for k, v in self.__dict__.items()})
 
+    def slot(self, b: int) -> CrowdState:
+        """Crowd ``b`` alone (B = 1), as views of this state's arrays."""
+        return CrowdState(**{k: v[b:b + 1] for k, v in self.__dict__.items()})
+
     def reset_agents(self, crowd: int, mask: np.ndarray) -> None:
         """Teleported agents of one crowd (bool mask [N]) restart at rest, facing their goal."""
         mask = np.asarray(mask, dtype=np.bool_)
         to_goal = self.goal[crowd] - self.position[crowd]
-        # numpy's arctan2 (not the kernel's libm atan2, which differs in the last bit)
-        np.arctan2(to_goal[:, 1], to_goal[:, 0], out=self.heading[crowd], where=mask)
+        np.copyto(self.heading[crowd], atan2(to_goal[:, 1], to_goal[:, 0]), where=mask)
         _stop_agents(mask, self.velocity[crowd], self.body_velocity[crowd],
                      self.angular_velocity[crowd])
 
@@ -141,7 +146,7 @@ class CrowdState:
             heading = arrays["heading"]
         else:
             to_goal = arrays["goal"] - position
-            heading = np.arctan2(to_goal[..., 1], to_goal[..., 0])
+            heading = atan2(to_goal[..., 1], to_goal[..., 0])
         omega = arrays.get("angular_velocity", np.zeros(bn))
         velocity = arrays["velocity"]
         return cls(
@@ -180,6 +185,10 @@ class Drive:
     def scripted(cls, batch_size: int, n_agents: int) -> Drive:
         return cls(np.zeros((batch_size, n_agents, 2)), np.zeros((batch_size, n_agents), bool))
 
+    def slot(self, b: int) -> Drive:
+        """Crowd ``b``'s drive alone (B = 1), as views."""
+        return Drive(self.pref_velocity[b:b + 1], self.given[b:b + 1])
+
 
 @dataclass
 class RobotState:
@@ -200,6 +209,15 @@ class RobotState:
     def __post_init__(self) -> None:
         if self.visible is None:
             self.visible = np.ones(self.position.shape[0], dtype=np.bool_)
+
+    def slot(self, b: int) -> RobotState:
+        """Crowd ``b``'s robot alone (B = 1), as views."""
+        return RobotState(self.position[b:b + 1], self.velocity[b:b + 1],
+                          self.radius[b:b + 1], self.visible[b:b + 1])
+
+    def copy(self) -> RobotState:
+        return RobotState(self.position.copy(), self.velocity.copy(), self.radius.copy(),
+                          self.visible.copy())
 
     @classmethod
     def absent(cls, batch_size: int) -> RobotState:

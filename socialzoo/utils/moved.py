@@ -1,0 +1,29 @@
+"""Names kept at a module's earlier location for one release after the module moved.
+
+A module that moved leaves a stub behind whose ``__getattr__`` is :func:`forward`: the
+old import keeps working and warns (``DeprecationWarning``) with the new place.
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from collections.abc import Callable, Iterable
+from typing import Any
+
+
+def forward(old: str, new: str, names: Iterable[str] | None = None) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for the stub ``old``: attribute ``name`` (any public one,
+    or one of ``names``) is read from module ``new``, with a DeprecationWarning."""
+    allowed = None if names is None else frozenset(names)
+
+    def __getattr__(name: str) -> Any:
+        if not name.startswith("__") and (allowed is None or name in allowed):
+            target = importlib.import_module(new)
+            if hasattr(target, name):
+                warnings.warn(f"{old}.{name} has moved to {new}.{name}; the old name is "
+                              "kept for one release", DeprecationWarning, stacklevel=2)
+                return getattr(target, name)
+        raise AttributeError(f"module {old!r} has no attribute {name!r}")
+
+    return __getattr__
