@@ -19,7 +19,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from socialzoo.evaluation import evaluate, setting_from_config
+from socialzoo.experiments.evaluation import evaluate, setting_from_config
 
 log = logging.getLogger(__name__)
 

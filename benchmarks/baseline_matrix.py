@@ -2,7 +2,7 @@
 
 3 baselines (BP, SSP, ORCA robot) x 2 scenarios (CC, PT) x 3 human models (ORCA, SFM,
 HSFM) x 5 densities (5 ... 25 humans) x 100 trials = 9,000 episodes, robot visible,
-trial k seeded 1000 + k, through :func:`socialzoo.evaluation.evaluate` with worker
+trial k seeded 1000 + k, through :func:`socialzoo.experiments.evaluation.evaluate` with worker
 processes. Results land in ``--out`` (resumable: a rerun finishes what is missing); the
 timing and a success table go to ``benchmarks/results/baseline_matrix.json``.
 
@@ -17,7 +17,7 @@ import json
 import time
 from pathlib import Path
 
-from socialzoo.evaluation import EvalSetting, evaluate
+from socialzoo.experiments.evaluation import EvalSetting, evaluate
 from socialzoo.utils.io import atomic_write_text
 
 POLICIES = ("bp", "ssp", "orca")

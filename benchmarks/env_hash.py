@@ -132,7 +132,7 @@ def core_fingerprint() -> str:
 def policy_fingerprint(trials: int = 2) -> str:
     """sha256 (16 hex digits) of a shipped SARL's test episodes (CC, 5 HSFM humans): the
     actions it chose and the robot's positions rounded to 1e-9 m."""
-    from socialzoo.evaluation import EvalSetting, build
+    from socialzoo.experiments.evaluation import EvalSetting, build
 
     setting = EvalSetting(policy="sarl", checkpoint=str(SHIPPED), trials=trials,
                           env={"scenario": "cc", "human_model": "hsfm", "n_humans": 5})

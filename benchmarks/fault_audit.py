@@ -12,7 +12,7 @@ runs with SIGKILL at moments spread over each kind's measured duration, reruns t
 command until it completes, and counts the resumes whose results equal those of
 an uninterrupted run (evaluate: ``episodes.csv`` byte-identical; train: every column of
 ``episodes.csv`` but the wall clock, and ``validation.csv``) and whose ``summary.json``
-agrees with its directory (:func:`socialzoo.study.summary_problems`).
+agrees with its directory (:func:`socialzoo.experiments.study.summary_problems`).
 
     python benchmarks/fault_audit.py [--kills 12] [--out benchmarks/results/fault_audit.json]
 """
@@ -136,7 +136,7 @@ def _try(label: str, fn: Callable[[], object], names: Callable[[str], bool],
     try:
         fn()
     except Exception as exc:  # noqa: BLE001 - classifying every failure is the point
-        from socialzoo.run_identity import RunLocked
+        from socialzoo.utils.run_dirs import RunLocked
 
         kind = type(exc).__name__
         message = str(exc)
@@ -155,13 +155,13 @@ def bad_inputs(tmp: Path) -> list[dict]:
     from omegaconf import OmegaConf
 
     import socialzoo
-    from socialzoo.evaluation import evaluate, read_episodes, setting_from_config
+    from socialzoo.experiments.evaluation import evaluate, read_episodes, setting_from_config
     from socialzoo.rl.ac_trainer import ActorCriticTrainer
     from socialzoo.rl.human_trainer import HumanTrainer
     from socialzoo.rl.human_trainer import settings_from_config as humans_from
     from socialzoo.rl.trainer import ACTOR_CRITIC, Trainer, settings_from_config
-    from socialzoo.run_identity import run_lock
     from socialzoo.sim import rollout
+    from socialzoo.utils.run_dirs import run_lock
 
     files = _files(tmp)
     results = []
@@ -306,7 +306,7 @@ def kill_faults(tmp: Path, kills: int) -> list[dict]:
     (``batch_size=4``: its rows must equal the serial reference's) and train; each kill
     falls at a fraction of the kind's measured uninterrupted duration spread evenly over
     (0.05, 0.95), so the faults hit start-up, the work and the writing of results."""
-    from socialzoo.study import _load_yaml, _read_json, summary_problems
+    from socialzoo.experiments.study import _load_yaml, _read_json, summary_problems
 
     eval_args = ["policy=ssp", "scenario=cc", "human_model=sfm", "n_humans=3", "trials=12",
                  "progress=false"]

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import torch
 
-from socialzoo.evaluation import EvalSetting, build, run_episode
-from socialzoo.lockstep import run_lockstep
+from socialzoo.experiments.evaluation import EvalSetting, build, run_episode
+from socialzoo.experiments.lockstep import run_lockstep
 from socialzoo.utils.io import atomic_write_text
 from socialzoo.utils.machine import StealMeter
 

@@ -14,14 +14,14 @@ from typing import Any
 
 import gymnasium
 
-__version__ = "0.1.0"
+from socialzoo.utils.version import __version__
 
 #: The default config's time limit in robot steps (50 s / 0.25 s; tested against EnvConfig).
 _DEFAULT_MAX_STEPS = 200
 gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv",
                    max_episode_steps=_DEFAULT_MAX_STEPS)
 
-from socialzoo.resolvers import register_resolvers as _register_resolvers  # noqa: E402
+from socialzoo.experiments.resolvers import register_resolvers as _register_resolvers  # noqa: E402
 
 _register_resolvers()  # the configs' ${sz.scaled:...}, ${sz.jobs:...} (socialzoo/resolvers.py)
 

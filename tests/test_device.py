@@ -18,8 +18,8 @@ import socialzoo  # noqa: F401  (registers the sz.* resolvers)
 from socialzoo.envs import EnvConfig
 from socialzoo.envs.torchrl_env import SocialNavBatchEnv
 from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
-from socialzoo.run_identity import config_name_hash
 from socialzoo.utils.devices import OnDevice, cpu_copy, on_device, resolve_device
+from socialzoo.utils.run_dirs import config_name_hash
 
 ROOT = Path(__file__).resolve().parents[1]
 SARL = ROOT / "checkpoints/sarl_hs_hsfm_n5_s0/best.pt"

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from socialzoo.evaluation import EvalSetting, build, evaluate, read_episodes
-from socialzoo.plots import plot_results
+from socialzoo.experiments.evaluation import EvalSetting, build, evaluate, read_episodes
+from socialzoo.experiments.plots import plot_results
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {"scenario": "cc", "human_model": "sfm", "n_humans": 4}
@@ -38,7 +38,7 @@ def test_rows_carry_setting_seed_and_metrics(tmp_path):
 
 
 def test_rows_and_summary_carry_the_crowd_metrics(tmp_path):
-    from socialzoo.evaluation import run_episode
+    from socialzoo.experiments.evaluation import run_episode
     from socialzoo.metrics.crowd import CROWD_METRICS, aggregate_crowd, crowd_metrics
 
     summary = evaluate(EvalSetting("bp", ENV, trials=2), tmp_path, progress=False)
@@ -92,7 +92,7 @@ def test_evaluate_cli_multirun_then_plots(tmp_path):
 
 
 def test_training_box_plots_appear_for_trained_policies(tmp_path):
-    from socialzoo.plots import training_box_figures
+    from socialzoo.experiments.plots import training_box_figures
 
     base = {"policy": "sarl", "scenario": "cc", "human_model": "sfm", "n_humans": 5,
             "noise": 0.0, "success": 1.0, "time_to_goal": 12.0, "path_length": 14.0,
@@ -108,7 +108,7 @@ def test_training_box_plots_appear_for_trained_policies(tmp_path):
 def test_density_curves_run_in_increasing_crowd_size():
     import matplotlib.pyplot as plt
 
-    from socialzoo.plots import FIGURE_METRICS, _curve_grid, _group
+    from socialzoo.experiments.plots import FIGURE_METRICS, _curve_grid, _group
 
     rows = [{**dict.fromkeys(FIGURE_METRICS, 0.5), "policy": "bp", "n_humans": n,
              "success": 1.0 - n / 50} for n in (25, 5, 15, 10, 20)]

@@ -24,14 +24,19 @@ from omegaconf import OmegaConf
 
 import socialzoo
 from socialzoo.envs import EnvConfig
-from socialzoo.evaluation import EvalSetting, evaluate, read_episodes, setting_from_config
+from socialzoo.experiments.evaluation import (
+    EvalSetting,
+    evaluate,
+    read_episodes,
+    setting_from_config,
+)
+from socialzoo.experiments.run_dirs import adopt
 from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
 from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings
-from socialzoo.run_identity import (
+from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
     RunLocked,
     RunMismatch,
-    adopt,
     check_summary,
     config_diff,
     read_identity,
@@ -98,7 +103,7 @@ def test_identity_holds_every_env_field_and_leaves_out_non_results():
 
 
 def test_a_record_predating_a_new_env_option_matches_its_default():
-    from socialzoo.run_identity import RunIdentity
+    from socialzoo.utils.run_dirs import RunIdentity
 
     current = EvalSetting("bp", ENV).identity()
     older = RunIdentity("evaluate", {k: v for k, v in current.fields.items()
@@ -291,7 +296,7 @@ def test_second_writer_is_refused_naming_the_holder(tmp_path):
 
 
 def test_lock_of_a_killed_process_is_released(tmp_path):
-    code = ("import sys, time; from socialzoo.run_identity import run_lock\n"
+    code = ("import sys, time; from socialzoo.utils.run_dirs import run_lock\n"
             f"with run_lock({str(tmp_path)!r}):\n    print('locked', flush=True); time.sleep(60)")
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
@@ -309,7 +314,7 @@ def test_lock_of_a_killed_process_is_released(tmp_path):
 
 
 def test_report_refuses_a_summary_that_disagrees_with_its_rows(tmp_path):
-    from socialzoo.study import collect
+    from socialzoo.experiments.study import collect
 
     run = tmp_path / "bp"
     _eval(run, trials=3)
@@ -326,14 +331,14 @@ def test_report_refuses_a_summary_that_disagrees_with_its_rows(tmp_path):
 def test_an_extended_run_drops_its_old_summary_until_it_completes(tmp_path):
     _eval(tmp_path, trials=2)
     setting = EvalSetting("bp", ENV, trials=4)
-    from socialzoo.run_identity import open_run
+    from socialzoo.utils.run_dirs import open_run
 
     with run_lock(tmp_path):  # what an extension to 4 trials records before it is killed
         open_run(tmp_path, setting.identity(), ("episodes.csv",))
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert any("unfinished" in p for p in check_summary(tmp_path, summary, 2))
     # and evaluate itself removes the summary before adding trials
-    import socialzoo.evaluation as evaluation
+    import socialzoo.experiments.evaluation as evaluation
 
     original = evaluation._run_trials
 
@@ -350,7 +355,7 @@ def test_an_extended_run_drops_its_old_summary_until_it_completes(tmp_path):
 
 
 def test_legacy_summary_covering_fewer_trials_than_its_config_is_refused(tmp_path):
-    from socialzoo.study import collect
+    from socialzoo.experiments.study import collect
 
     run = tmp_path / "run"
     _eval(run, trials=2)
@@ -513,7 +518,7 @@ def test_robot_action_overflow_complex_and_boolean_seed():
 
 
 def test_evaluate_aggregates_in_trial_order(tmp_path):
-    import socialzoo.evaluation as evaluation
+    import socialzoo.experiments.evaluation as evaluation
 
     straight = _eval(tmp_path / "a", trials=4)
     original = evaluation._run_trials
@@ -527,7 +532,7 @@ def test_evaluate_aggregates_in_trial_order(tmp_path):
 
 
 def test_evaluate_workers_exit_with_their_parent(tmp_path):
-    code = ("import time\nfrom socialzoo.evaluation import _pool\n"
+    code = ("import time\nfrom socialzoo.experiments.evaluation import _pool\n"
             "pool = _pool(2)\nfutures = [pool.submit(time.sleep, 120) for _ in range(2)]\n"
             "time.sleep(0.5)\nprint('ready', flush=True)\ntime.sleep(120)\n")
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)

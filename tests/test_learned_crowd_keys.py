@@ -16,8 +16,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import socialzoo  # noqa: F401  (registers the sz.* resolvers)
-from socialzoo.evaluation import setting_from_config
-from socialzoo.run_identity import config_diff, config_name_hash, top_level_env_options
+from socialzoo.experiments.evaluation import setting_from_config
+from socialzoo.utils.run_dirs import config_diff, config_name_hash, top_level_env_options
 
 ROOT = Path(__file__).resolve().parents[1]
 CROWD = ROOT / "checkpoints/crowds/learned_humans_cc_hsfm_n5_s0/best.pt"

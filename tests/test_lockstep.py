@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from socialzoo.evaluation import EvalSetting, build, evaluate, run_episode
-from socialzoo.lockstep import run_lockstep, supports_lockstep
+from socialzoo.experiments.evaluation import EvalSetting, build, evaluate, run_episode
+from socialzoo.experiments.lockstep import run_lockstep, supports_lockstep
 
 ROOT = Path(__file__).resolve().parents[1]
 SARL = str(ROOT / "checkpoints/sarl_hs_hsfm_n5_s0/best.pt")

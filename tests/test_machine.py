@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from socialzoo import machine
+from socialzoo.utils import machine
 
 
 def test_steal_fraction_is_a_fraction_or_unknown():

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
-from socialzoo import study
-from socialzoo.model_card import model_card, ship
+from socialzoo.experiments import study
+from socialzoo.experiments.model_card import model_card, ship
 from socialzoo.policies import make_policy
 
 SARL = Path(__file__).resolve().parents[1] / "checkpoints" / "sarl_hs_hsfm_n5_s0" / "best.pt"
@@ -88,7 +88,7 @@ def _episode(trial, success, time_to_goal, scenario="cc", n_humans=5):
 
 
 def test_test_table_is_generated_from_the_episodes():
-    from socialzoo.model_card import test_table
+    from socialzoo.experiments.model_card import test_table
 
     rows = [_episode(0, 1.0, 10.0), _episode(1, 0.0, float("nan")),
             _episode(0, 1.0, 12.0, scenario="pt"), _episode(0, 1.0, 20.0, n_humans=25)]
@@ -104,7 +104,7 @@ def test_test_table_is_generated_from_the_episodes():
 
 
 def test_a_cards_test_table_is_replaced_not_repeated_and_survives_shipping(tmp_path):
-    from socialzoo.model_card import TABLE_END, TABLE_START, test_table, with_test_table
+    from socialzoo.experiments.model_card import TABLE_END, TABLE_START, test_table, with_test_table
 
     run = _run(tmp_path)
     dest = ship(run, tmp_path / "out" / run.name)

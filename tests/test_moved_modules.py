@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import importlib
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
 
 MOVED = [
     ("socialzoo.policies.sarl", "socialzoo.networks.sarl", "SARLValueNet"),
@@ -16,6 +21,15 @@ MOVED = [
     ("socialzoo.devices", "socialzoo.utils.devices", "resolve_device"),
     ("socialzoo.machine", "socialzoo.utils.machine", "StealMeter"),
     ("socialzoo.crowd_metrics", "socialzoo.metrics.crowd", "crowd_metrics"),
+    ("socialzoo.run_identity", "socialzoo.utils.run_dirs", "RunIdentity"),
+    ("socialzoo.evaluation", "socialzoo.experiments.evaluation", "evaluate"),
+    ("socialzoo.lockstep", "socialzoo.experiments.lockstep", "run_lockstep"),
+    ("socialzoo.findings", "socialzoo.experiments.findings", "check_findings"),
+    ("socialzoo.model_card", "socialzoo.experiments.model_card", "ship"),
+    ("socialzoo.plots", "socialzoo.experiments.plots", "main"),
+    ("socialzoo.study", "socialzoo.experiments.study", "SpawnableJobs"),
+    ("socialzoo.study_time", "socialzoo.experiments.study_time", "predict"),
+    ("socialzoo.resolvers", "socialzoo.experiments.resolvers", "register_resolvers"),
 ]
 
 
@@ -32,6 +46,15 @@ def test_an_unknown_name_at_the_old_path_is_still_an_attribute_error():
         stub.no_such_name  # noqa: B018
     with pytest.raises(ImportError):
         exec("from socialzoo.io import no_such_name", {})
+
+
+@pytest.mark.parametrize("module", ["socialzoo.study", "socialzoo.plots",
+                                    "socialzoo.run_identity"])
+def test_the_old_command_lines_still_run(module):
+    done = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,
+                          text=True, timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert "usage" in done.stdout.lower()
 
 
 def test_the_planner_keeps_its_training_module_names():

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from socialzoo import study
-from socialzoo.model_card import TABLE_END, TABLE_START
+from socialzoo.experiments import study
+from socialzoo.experiments.model_card import TABLE_END, TABLE_START
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = sorted(p.parent for p in (ROOT / "docs" / "reproduction").glob("*/study_table.csv"))

@@ -13,7 +13,7 @@ import torch
 import socialzoo
 from socialzoo.envs import EnvConfig, SocialNavCore, split_robot_observation
 from socialzoo.envs.torchrl_env import SocialNavBatchEnv
-from socialzoo.evaluation import EPISODE_COLUMNS
+from socialzoo.experiments.evaluation import EPISODE_COLUMNS
 from socialzoo.metrics import EpisodeRecord, episode_metrics
 from socialzoo.policies import make_policy
 from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner

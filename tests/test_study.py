@@ -18,8 +18,8 @@ import pytest
 from hydra.utils import get_class
 from omegaconf import OmegaConf
 
-from socialzoo import study
-from socialzoo.resolvers import parallel_jobs, scaled
+from socialzoo.experiments import study
+from socialzoo.experiments.resolvers import parallel_jobs, scaled
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -352,7 +352,7 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
 SPAWN_IN_LOKY_WORKER = """
 import multiprocessing, time
 import joblib.externals.loky.backend.context  # registers the "loky" start method
-from socialzoo.study import SpawnableJobs
+from socialzoo.experiments.study import SpawnableJobs
 
 def child_exitcode():
     process = multiprocessing.get_context("spawn").Process(target=time.sleep, args=(0,))

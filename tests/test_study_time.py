@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from socialzoo import study
-from socialzoo.study_time import JobCost, describe, interpolate, load_rates, predict
+from socialzoo.experiments import study
+from socialzoo.experiments.study_time import JobCost, describe, interpolate, load_rates, predict
 
 EVAL = {"rows": [{"policy": "sarl", "n_humans": 5, "episode_ms": 1000.0},
                  {"policy": "sarl", "n_humans": 15, "episode_ms": 3000.0},

@@ -39,7 +39,7 @@ study:
 hydra:
   callbacks:       # lets jobs in joblib workers spawn processes (collector, pools)
     spawnable_jobs:
-      _target_: socialzoo.study.SpawnableJobs
+      _target_: socialzoo.experiments.study.SpawnableJobs
   sweep:
     dir: ${study.results_dir}
     subdir: ${study.run_name}/${scenario.name}_${human_model.name}_n${n_humans}_noise${noise}

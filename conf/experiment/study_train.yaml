@@ -42,7 +42,7 @@ study:
 hydra:
   callbacks:       # lets jobs in joblib workers spawn processes (collector, pools)
     spawnable_jobs:
-      _target_: socialzoo.study.SpawnableJobs
+      _target_: socialzoo.experiments.study.SpawnableJobs
   sweep:
     dir: ${study.train_dir}
     subdir: ${policy.name}_${scenario.name}_${human_model.name}_n${n_humans}_s${seed}

@@ -74,7 +74,8 @@ class RobotPolicy(ABC):
     action_types: tuple[str, ...] = ("continuous",)
     #: whether :meth:`act` depends on more than the observation it is given (a memory of
     #: earlier decisions, a random stream seeded by :meth:`reset`): such a policy plays one
-    #: episode at a time; the others may drive several in lockstep (:mod:`socialzoo.lockstep`)
+    #: episode at a time; the others may drive several in lockstep
+    #: (:mod:`socialzoo.experiments.lockstep`)
     episode_state: bool = False
 
     def reset(self, config: EnvConfig, seed: int | None = None) -> None:

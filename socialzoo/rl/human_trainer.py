@@ -35,6 +35,7 @@ from torchrl.collectors import Collector
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.goal_frame_features import goal_frame_features, intent_from_action
+from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
 from socialzoo.networks.crowd_actor import (
     actor_from_checkpoint,
@@ -42,21 +43,19 @@ from socialzoo.networks.crowd_actor import (
     save_human_checkpoint,
 )
 from socialzoo.rl.mappo import CRITICS, advantages, build_actor, build_critic, build_loss
-from socialzoo.run_identity import (
+from socialzoo.utils.devices import cpu_copy, resolve_device
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
     RunIdentity,
     RunMismatch,
     config_diff,
-    env_defaults,
-    env_fields,
     load_config,
     open_training_run,
     run_lock,
     summary_stamp,
     top_level_env_options,
 )
-from socialzoo.utils.devices import cpu_copy, resolve_device
-from socialzoo.utils.io import atomic_write_text
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
               "episode_return", "loss_objective", "loss_critic", "entropy", "fps")
@@ -113,7 +112,7 @@ class HumanTrainSettings:
     device: str = "cpu"
 
     def identity(self) -> RunIdentity:
-        """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
+        """What a run directory of these settings holds (:mod:`socialzoo.utils.run_dirs`):
         every env field and every option but the torch threads and the device; the
         iterations and the final evaluation's size are its extent."""
         fields = {k: v for k, v in dataclasses.asdict(self).items()
@@ -279,7 +278,7 @@ class HumanTrainer:
         """Train (continuing from ``last.pt`` with ``resume``), evaluate, write the summary.
 
         Holds the run directory's lock; starts only in a directory without results and
-        resumes only a run of the same identity (:mod:`socialzoo.run_identity`), then
+        resumes only a run of the same identity (:mod:`socialzoo.utils.run_dirs`), then
         writes ``config_yaml`` to ``config.yaml``."""
         from socialzoo.envs.config import strict_bool
 

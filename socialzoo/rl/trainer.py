@@ -47,6 +47,7 @@ import torch
 from tensordict import TensorDict
 
 from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticSettings
@@ -55,13 +56,14 @@ from socialzoo.rl.episodes import EpisodeData, discounted_returns, episode_seed
 from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
-from socialzoo.run_identity import (
+from socialzoo.utils.devices import cpu_copy, resolve_device
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter
+from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
     RunIdentity,
     RunMismatch,
     config_diff,
-    env_defaults,
-    env_fields,
     file_sha256,
     load_config,
     open_training_run,
@@ -69,9 +71,6 @@ from socialzoo.run_identity import (
     summary_stamp,
     top_level_env_options,
 )
-from socialzoo.utils.devices import cpu_copy, resolve_device
-from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.machine import StealMeter
 
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
 #: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.
@@ -206,7 +205,7 @@ class TrainSettings:
         return {"kind": self.policy, "dims": dict(self.network)}
 
     def identity(self) -> RunIdentity:
-        """What a run directory of these settings holds (:mod:`socialzoo.run_identity`):
+        """What a run directory of these settings holds (:mod:`socialzoo.utils.run_dirs`):
         policy, network, seed, every env field and the schedule (the imitation warm
         start by its content hash); not the lockstep batch sizes, threads or device. The RL
         episodes and the final evaluation's size are its extent (a longer schedule
@@ -444,7 +443,7 @@ class RunBase(abc.ABC):
 
         The run holds the run directory's lock throughout; it starts only in a directory
         that holds no results, and resumes only a run of the same identity
-        (:mod:`socialzoo.run_identity`); ``config_yaml`` (``train.py``'s resolved config)
+        (:mod:`socialzoo.utils.run_dirs`); ``config_yaml`` (``train.py``'s resolved config)
         is written to ``config.yaml`` once that is checked.
 
         The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs

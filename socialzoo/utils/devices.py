@@ -3,7 +3,7 @@
 ``device`` says where the networks, their optimizers, replay memories and losses live, and
 where a torchrl env hands out its tensors: ``"cpu"`` (the default), ``"cuda"`` or
 ``"cuda:N"``. The simulator always runs on the CPU (numba), and so do the crowds' own
-policies; a device never changes a run's identity (:mod:`socialzoo.run_identity` leaves it
+policies; a device never changes a run's identity (:mod:`socialzoo.utils.run_dirs` leaves it
 out), only its speed and float round-off.
 
 :func:`resolve_device` checks the option before any work: a malformed string, a device

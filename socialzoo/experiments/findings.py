@@ -1,0 +1,910 @@
+"""The reference study's findings, checked against a study's test results.
+
+:func:`check_findings` takes the rows of a study's test results, either one per test setting
+(:func:`socialzoo.experiments.study.collect` or
+:func:`socialzoo.experiments.study.read_table`: each metric's mean, ``_ci95`` and
+``_count``) or one per episode (``episodes.csv`` rows), and returns one
+:class:`Finding` per claim of the paper ("A Comparative Study of Human Motion Models in
+Reinforcement Learning Algorithms for Social Robot Navigation", Van Der Meer et al.; see
+CITATION.cff). Each finding is a list of :class:`Part`: one per property the paper's
+sentences state, each with the numbers it rests on. The verdict:
+
+* ``reproduced``: every part holds;
+* ``partly``: some parts hold;
+* ``not``: none holds;
+* ``no data``: the results lack the settings the claim is about (parts without data, e.g. a
+  success-only metric of a group without successes, are left out of the verdict and say so).
+
+Aggregation
+-----------
+Every number is pooled over the episodes of the population, as the paper averages ("each
+curve is averaged over 5400 episodes"), not a mean of setting means. Success-only metrics
+(:data:`socialzoo.metrics.SUCCESS_ONLY_METRICS`) are pooled over the successful episodes
+alone, and every number is printed with the count of episodes it rests on, so a group whose
+policies rarely succeed is visible. From per-setting rows the pooling is exact: a setting's
+sum is ``mean * count`` and its sum of squares follows from its t half-width. Rates
+(success, collision, timeout) carry a Wilson 95 % interval, the other metrics a Student-t
+95 % interval. The verdict reads the pooled means; the intervals are printed beside them.
+
+Decision rules (fixed before any result was read)
+-------------------------------------------------
+* Tolerance of a comparison: ``TOL_UNIT`` = 0.02 for metrics on [0, 1] (success,
+  collision, timeout, SPL, space compliance, ratios); ``TOL_REL`` = 2 % of the larger
+  magnitude for the others (time to goal, path length, speed, acceleration, jerk,
+  minimum distance, return). Two values closer than the tolerance are a tie.
+* Rank claims ("best", "highest", "lowest", "worst", "X better than Y", "SFM, then HSFM,
+  then ORCA"): hold unless another group beats the named one by more than the tolerance
+  (a tie does not contradict a rank).
+* Change claims ("falls with density", "much larger differences"): hold only when the
+  change exceeds the tolerance.
+* Robustness claims ("comparable", "insensitive", "does not deteriorate"): a [0, 1] metric
+  stays within ``ROBUST`` = 0.05, another metric within ``SLIGHT`` = 20 %; "slightly worse"
+  is worse by at most ``SLIGHT``. "100 % success" is read as ≥ ``NEAR_ALL`` = 0.98, "a very
+  high success rate" as ≥ ``VERY_HIGH`` = 0.9. "Failures are timeouts" holds when collisions
+  are at most ``COLLISION_SHARE`` = 10 % of a policy's failures.
+* Density: "with the number of humans" compares the smallest and the largest crowd of the
+  population (5 and 25 humans in the study).
+
+Populations: the *main matrix* is the trained policies (CADRL, LSTM-RL, SARL) of the 9
+training settings (CC, PT, HS × ORCA, SFM, HSFM), tested in the 6 test settings (CC, PT ×
+ORCA, SFM, HSFM) at every crowd size, robot visible, no noise. *SARL-HS* is SARL trained in
+HS (three training models) on the main matrix.
+
+The findings
+------------
+1. **SARL is the best policy** (main matrix, by policy). Paper: "SARL policies present the
+   highest success rate and they are much less sensitive to an increase in the crowd
+   density [...] all episode failures are due to exceeding the maximum time limit, not to
+   collisions. [...] SARL features the lowest mean time to goal while maintaining a space
+   compliance comparable to that of the other policies. The number of humans does not
+   affect the performance of SARL in terms of SPL, while it does for the other policies.
+   [...] SARL policies show the lowest acceleration and jerk norms, while maintaining the
+   highest minimum distance to humans" and "SARL policies are the ones yielding the best
+   [discounted return]". Parts: highest success; smallest success drop 5 → 25 humans;
+   every policy's failures are timeouts; lowest time to goal; space compliance within
+   ROBUST of every other policy's; SPL change 5 → 25 within ROBUST and the smallest;
+   lowest acceleration; lowest jerk; highest minimum distance; highest return.
+2. **Baselines** (BP, SSP, ORCA in CC and PT, all test models; SARL and the trained
+   policies on the main matrix). Paper: "baseline policies report a significant lower
+   success rate, especially when the number of humans is increased"; "the space compliance
+   and minimum distance to humans of all baseline policies are considerably lower with
+   respect to the trained policies"; "for the baseline policies the SFM seems to be the
+   most challenging testing model, followed by the HSFM and then by ORCA". Parts: every
+   baseline's success falls 5 → 25 humans; success by test model SFM ≤ HSFM ≤ ORCA; every
+   baseline's success below SARL's; every baseline's space compliance and minimum distance
+   below every trained policy's (two parts).
+3. **Training scenario** (SARL on the main matrix, by training scenario). Paper: "The hybrid
+   scenario yields the best performance in terms of time to goal. It also achieves a 100%
+   success rate, as the CC scenario. [...] HS and CC have very similar performance in terms
+   of SPL, while PT is slightly worse [...] the hybrid scenario yields the navigation
+   policies with the lowest acceleration and jerk and the largest space compliance" and
+   "the hybrid scenario is the one yielding [...] highest return". Parts: HS lowest time to
+   goal; HS and CC success ≥ NEAR_ALL; HS and CC SPL within ROBUST and PT's the lowest;
+   HS lowest acceleration; HS lowest jerk; HS highest space compliance; HS highest return.
+4. **HSFM-trained policies navigate best** (SARL-HS, by training model; the same parts on
+   all trained policies of the main matrix are printed beside). Paper: "shorter path
+   lengths and time to goal are observed for policies trained in HSFM"; "The HSFM is the
+   motion model yielding the policy with highest return". Parts: HSFM shortest path;
+   HSFM lowest time to goal; HSFM highest return.
+5. **SFM-trained policies are the most social** (SARL-HS by training model; all policies
+   beside). Paper: "training in SFM leads to a higher space compliance, with lower
+   acceleration and jerk, and more robustness with respect to the number of humans in the
+   scene". Parts: SFM highest space compliance; lowest acceleration; lowest jerk; smallest
+   success drop 5 → 25 humans.
+6. **ORCA-trained policies are the least social** (SARL-HS by training model; all policies
+   beside). Paper: "Navigation policies trained in ORCA result in trajectories with the
+   worst space compliance, acceleration and jerk" and "training in ORCA returns policies
+   that are less socially compliant, showing higher acceleration and jerk"; the minimum
+   distance is the paper's fourth social metric. Parts: ORCA lowest space compliance;
+   lowest minimum distance; highest acceleration; highest jerk. (The paper's "especially
+   in crowded environments" is a shape of the curves and is not checked.)
+7. **Static obstacles** (SARL trained in CC with HSFM humans, tested in CC and CCSO with
+   HSFM humans at the same crowd sizes). Paper: "When testing in CCSO, the navigation
+   policy shows a 100% success rate [...] the time to goal and speed slightly get worse
+   [...] in terms of social metrics the performance does not deteriorate significantly".
+   Parts: CCSO success ≥ NEAR_ALL; CCSO time to goal at most SLIGHT above CC's; speed at
+   most SLIGHT below; space compliance within ROBUST of CC's; minimum distance,
+   acceleration and jerk within SLIGHT of CC's (worse side only; three parts).
+8. **Measurement noise** (SARL trained in HS, CC and PT, 15 HSFM humans; the reference is
+   σ = 0 on exactly those settings). Paper: "the policies achieve a very high success rate
+   also with significant noise. The space compliance is essentially insensitive to noise
+   [...] the overall performance remains more than acceptable even for extremely high
+   noise levels (up to 30%)". Parts: success ≥ VERY_HIGH at every σ; success at the
+   largest σ within ROBUST of σ = 0; space compliance within ROBUST of σ = 0 at every σ.
+   ("The other metrics drop as noise increases" describes a degradation and is not
+   checked.)
+9. **Cross-scenario** (SARL trained in CC tested in PT, "CC-on-PT", against trained in PT
+   tested in CC, "PT-on-CC"; all training and test models). Paper: "training on CC leads
+   to policies with perfect success rate, low time to goal and high SPL, training on PT
+   yields poorer performance on the CC scenario in terms of navigation metrics. On the
+   other hand, training on PT yields better performance according to all social metrics".
+   Parts: CC-on-PT success, time to goal and SPL better; PT-on-CC space compliance,
+   minimum distance, acceleration and jerk better (seven parts).
+10. **Unseen scenarios** (SARL of the 9 training settings tested in PeT, RC and CN with
+    HSFM humans, by training scenario). Paper: "training in HS yields policies with better
+    performance in terms of navigation efficiency (higher success rate, speed and SPL,
+    lower time to goal) in the previously unseen scenarios [...] Policies trained only in
+    CC or in PT [...] achieve a lower success rate with respect to that obtained during
+    tests in CC and PT [...] PT confirms to be a less suitable environment for training".
+    Parts: HS highest success, speed and SPL, lowest time to goal; PT lowest success; CC-
+    and PT-trained SARL succeed less in the unseen scenarios than on the main matrix.
+11. **Cross-model generalisation** (SARL-HS tested in CC; "X-on-Y" = trained in X, tested
+    in Y, over the same policy tested in X, pooled over crowd sizes). Paper: "policies
+    trained in a force-based motion model and tested in ORCA [...] demonstrate higher space
+    compliance [...] (a ratio greater than one) [...] the SFM-on-ORCA and HSFM-on-ORCA
+    ratios are less than one [acceleration] [...] the ORCA-trained policy shows higher
+    acceleration when tested in SFM or HSFM". Parts: SFM- and HSFM-on-ORCA space
+    compliance ratio ≥ 1; their acceleration ratio ≤ 1; ORCA-on-SFM and ORCA-on-HSFM
+    acceleration ratio ≥ 1 (ties within TOL_UNIT of 1 count).
+12. **The training model matters more than the test model** (SARL-HS on the main matrix).
+    Paper: "the boxplots of the first row are very similar, indicating that the testing
+    human motion model has a limited impact [...] much larger differences are observed in
+    the second row, suggesting that the training human motion model affects more
+    significantly the performance" and "the choice is more critical during training than
+    testing". Parts, one per metric of the figure (path length, time to goal, space
+    compliance, acceleration, jerk): the spread (max − min) of the means by training model
+    exceeds the spread by test model by more than the tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from socialzoo.metrics import SUCCESS_ONLY_METRICS, t_quantile_975
+
+TRAINED = ("cadrl", "lstm_rl", "lstm_rl_value", "sarl")
+BASELINES = ("bp", "ssp", "orca")
+MODELS = ("orca", "sfm", "hsfm")
+TRAIN_SCENARIOS = ("cc", "pt", "hs")
+UNSEEN = ("pet", "rc", "cn")
+VERDICTS = ("reproduced", "partly", "not", "no data")
+
+#: Rates: Wilson intervals.
+RATES = ("success", "collision", "timeout")
+#: Metrics on [0, 1]: absolute tolerance.
+UNIT_METRICS = ("success", "collision", "timeout", "spl", "space_compliance")
+#: Metrics where larger is better (the others: smaller is better).
+HIGHER_IS_BETTER = ("success", "average_speed", "min_distance", "mean_distance",
+                    "space_compliance", "spl", "discounted_return")
+TOL_UNIT = 0.02
+TOL_REL = 0.02
+ROBUST = 0.05
+SLIGHT = 0.20
+NEAR_ALL = 0.98
+VERY_HIGH = 0.9
+COLLISION_SHARE = 0.10
+
+LABELS = {"cadrl": "CADRL", "lstm_rl": "LSTM-RL", "lstm_rl_value": "LSTM-RL (value)",
+          "sarl": "SARL", "bp": "BP", "ssp": "SSP", "orca": "ORCA", "sfm": "SFM",
+          "hsfm": "HSFM", "cc": "CC", "pt": "PT", "hs": "HS", "pet": "PeT", "rc": "RC",
+          "cn": "CN", "ccso": "CCSO"}
+NAMES = {"success": "success", "collision": "collision", "timeout": "timeout",
+         "time_to_goal": "time to goal (s)", "path_length": "path length (m)",
+         "average_speed": "speed (m/s)", "average_acceleration": "acceleration (m/s²)",
+         "average_jerk": "jerk (m/s³)", "min_distance": "minimum distance (m)",
+         "space_compliance": "space compliance", "spl": "SPL",
+         "discounted_return": "return"}
+DIGITS = {"time_to_goal": 2, "path_length": 2}
+
+Row = Mapping[str, Any]
+
+
+# --------------------------------------------------------------------------- pooling
+
+@dataclass(frozen=True)
+class Stat:
+    """A metric pooled over episodes: mean, 95 % interval and the episodes it rests on."""
+
+    mean: float
+    low: float
+    high: float
+    n: int
+    rate: bool = False
+
+    def text(self, digits: int = 3) -> str:
+        if self.n == 0:
+            return "– (n 0)"
+        if self.rate:
+            k = round(self.mean * self.n)
+            return (f"{self.mean:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
+                    f" ({k}/{self.n})")
+        half = (self.high - self.low) / 2
+        return f"{self.mean:.{digits}f} ± {half:.{digits}f} (n {self.n})"
+
+    def as_dict(self) -> dict[str, float]:
+        return {"mean": self.mean, "low": self.low, "high": self.high, "n": self.n}
+
+
+def _float(value: Any) -> float:
+    """A cell as a number: NaN for empty / None / unparsable (``read_table`` gives strings)."""
+    if value is None or value == "":
+        return math.nan
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _is_episode(row: Row) -> bool:
+    return "trial" in row
+
+
+def _moments(rows: Iterable[Row], metric: str) -> tuple[int, float, float]:
+    """(n, sum, sum of squares) of ``metric`` over the episodes of ``rows``."""
+    n, total, squares = 0, 0.0, 0.0
+    for row in rows:
+        if _is_episode(row):
+            value = _float(row.get(metric))
+            if not math.isfinite(value):
+                continue
+            if metric in SUCCESS_ONLY_METRICS and _float(row.get("success")) != 1.0:
+                continue
+            n, total, squares = n + 1, total + value, squares + value * value
+            continue
+        count = _float(row.get(f"{metric}_count"))
+        mean = _float(row.get(metric))
+        if not (count >= 1 and math.isfinite(mean)):
+            continue
+        count = int(round(count))
+        half = _float(row.get(f"{metric}_ci95"))
+        std = half * math.sqrt(count) / t_quantile_975(count - 1) \
+            if count >= 2 and math.isfinite(half) else 0.0
+        n += count
+        total += mean * count
+        squares += (count - 1) * std * std + count * mean * mean
+    return n, total, squares
+
+
+def pooled(rows: Iterable[Row], metric: str) -> Stat:
+    """``metric`` pooled over every episode of ``rows`` (per-setting or per-episode rows),
+    with a Wilson (rates) or Student-t (other metrics) 95 % interval."""
+    n, total, squares = _moments(rows, metric)
+    rate = metric in RATES
+    if n == 0:
+        return Stat(math.nan, math.nan, math.nan, 0, rate)
+    mean = total / n
+    if rate:
+        from scipy.stats import binomtest
+
+        k = min(n, max(0, round(total)))
+        ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
+        return Stat(mean, float(ci.low), float(ci.high), n, True)
+    if n == 1:
+        return Stat(mean, math.nan, math.nan, 1)
+    variance = max(0.0, (squares - total * total / n) / (n - 1))
+    half = t_quantile_975(n - 1) * math.sqrt(variance / n)
+    return Stat(mean, mean - half, mean + half, n)
+
+
+def _key(row: Row, key: str) -> str:
+    value = row.get(key)
+    return "" if value is None else str(value)
+
+
+def by(rows: Iterable[Row], key: str | Callable[[Row], str], metric: str) -> dict[str, Stat]:
+    """``metric`` pooled per value of ``key`` (a column or a function of the row)."""
+    groups: dict[str, list[Row]] = defaultdict(list)
+    for row in rows:
+        groups[key(row) if callable(key) else _key(row, key)].append(row)
+    return {k: pooled(v, metric) for k, v in sorted(groups.items())}
+
+
+def _n(row: Row) -> int:
+    return int(_float(row.get("n_humans")))
+
+
+def _noise(row: Row) -> float:
+    return _float(row.get("noise"))
+
+
+def _visible(row: Row) -> bool:
+    value = row.get("robot_visible", True)
+    return value is True or str(value).lower() in ("true", "1", "1.0")
+
+
+def _select(rows: Sequence[Row], **where: Callable[[Any], bool]) -> list[Row]:
+    return [r for r in rows if all(test(r.get(key)) for key, test in where.items())]
+
+
+def _in(*values: str) -> Callable[[Any], bool]:
+    return lambda v: str(v) in values
+
+
+def _noiseless(rows: Sequence[Row]) -> list[Row]:
+    return [r for r in rows if _noise(r) == 0.0 and _visible(r)]
+
+
+def main_matrix(rows: Sequence[Row]) -> list[Row]:
+    """Trained policies of the 9 training settings in the 6 test settings (CC, PT × ORCA,
+    SFM, HSFM), robot visible, no noise."""
+    return _select(_noiseless(rows), policy=_in(*TRAINED), scenario=_in("cc", "pt"),
+                   human_model=_in(*MODELS), train_scenario=_in(*TRAIN_SCENARIOS),
+                   train_human_model=_in(*MODELS))
+
+
+def sarl_hs(rows: Sequence[Row]) -> list[Row]:
+    """SARL trained in HS (any training model) on the main matrix."""
+    return _select(main_matrix(rows), policy=_in("sarl"), train_scenario=_in("hs"))
+
+
+def density_change(rows: Sequence[Row], key: str | Callable[[Row], str],
+                   metric: str = "success") -> dict[str, float]:
+    """Pooled ``metric`` at the smallest crowd minus at the largest, per group."""
+    sizes = sorted({_n(r) for r in rows})
+    if len(sizes) < 2:
+        return {}
+    low = by([r for r in rows if _n(r) == sizes[0]], key, metric)
+    high = by([r for r in rows if _n(r) == sizes[-1]], key, metric)
+    return {k: low[k].mean - high[k].mean for k in low
+            if k in high and low[k].n and high[k].n}
+
+
+# --------------------------------------------------------------------------- parts
+
+@dataclass(frozen=True)
+class Part:
+    """One property a finding states and what our numbers say: ``holds`` is None when the
+    population has no episodes for it."""
+
+    text: str
+    holds: bool | None
+    detail: str
+
+
+@dataclass
+class Finding:
+    """One claim of the study and what our results say about it."""
+
+    number: int
+    claim: str
+    verdict: str
+    evidence: str
+    numbers: dict[str, Any] = field(default_factory=dict)
+    parts: list[Part] = field(default_factory=list)
+    population: str = ""
+    beside: str = ""
+
+
+def tolerance(metric: str, a: float, b: float) -> float:
+    """The tie tolerance of comparing ``a`` and ``b`` on ``metric``."""
+    if metric in UNIT_METRICS or metric == "ratio":
+        return TOL_UNIT
+    return TOL_REL * max(abs(a), abs(b))
+
+
+def not_worse(metric: str, x: float, y: float) -> bool:
+    """``x`` is not beaten by ``y`` on ``metric`` by more than the tolerance."""
+    tol = tolerance(metric, x, y)
+    if metric in HIGHER_IS_BETTER or metric == "ratio":
+        return x >= y - tol
+    return x <= y + tol
+
+
+def _at_most(x: float, y: float) -> bool:
+    """``x <= y`` up to the [0, 1] tolerance (success rates and their changes)."""
+    return x <= y + TOL_UNIT
+
+
+def _label(name: str) -> str:
+    return LABELS.get(name, name)
+
+
+def _digits(metric: str) -> int:
+    return DIGITS.get(metric, 3)
+
+
+def _stats_text(stats: Mapping[str, Stat], metric: str) -> str:
+    return ", ".join(f"{_label(k)} {s.text(_digits(metric))}" for k, s in stats.items())
+
+
+def _groups_text(metric: str, stats: Mapping[str, Stat]) -> str:
+    return f"{NAMES.get(metric, metric)}: {_stats_text(stats, metric)}"
+
+
+def rank_part(text: str, stats: Mapping[str, Stat], metric: str, who: str,
+              best: bool = True) -> Part:
+    """``who`` is the best (``best``) or the worst of ``stats`` on ``metric``, up to the
+    tolerance."""
+    have = {k: s for k, s in stats.items() if s.n}
+    if who not in have or len(have) < 2:
+        return Part(text, None, _groups_text(metric, stats))
+    x = have[who].mean
+    others = [s.mean for k, s in have.items() if k != who]
+    holds = all(not_worse(metric, x, y) if best else not_worse(metric, y, x)
+                for y in others)
+    return Part(text, holds, _groups_text(metric, stats))
+
+
+def _verdict(parts: Sequence[Part]) -> str:
+    known = [p.holds for p in parts if p.holds is not None]
+    if not known:
+        return "no data"
+    if all(known):
+        return "reproduced"
+    return "partly" if any(known) else "not"
+
+
+def _finding(number: int, claim: str, population: str, parts: Sequence[Part],
+             numbers: dict[str, Any], beside: str = "") -> Finding:
+    evidence = "; ".join(f"{p.text}: {_mark(p.holds)} ({p.detail})" for p in parts)
+    return Finding(number, claim, _verdict(parts), evidence, numbers, list(parts),
+                   population, beside)
+
+
+def _mark(holds: bool | None) -> str:
+    return {True: "holds", False: "does not hold", None: "no data"}[holds]
+
+
+def _no_data(number: int, claim: str, what: str) -> Finding:
+    return Finding(number, claim, "no data", f"the results have no {what}",
+                   population=what)
+
+
+def _numbers(**groups: Mapping[str, Stat]) -> dict[str, Any]:
+    return {name: {k: s.as_dict() for k, s in stats.items()} for name, stats in groups.items()}
+
+
+def _fmt_values(values: Mapping[str, float], digits: int = 3) -> str:
+    return ", ".join(f"{_label(k)} {v:+.{digits}f}" for k, v in values.items())
+
+
+# --------------------------------------------------------------------------- findings
+
+def finding_1(rows: Sequence[Row]) -> Finding:
+    claim = ("SARL is the best policy (success, density, time to goal, SPL, acceleration, "
+             "jerk, minimum distance, return); every policy's failures are timeouts")
+    main = main_matrix(rows)
+    policies = {_key(r, "policy") for r in main}
+    if "sarl" not in policies or len(policies) < 2:
+        return _no_data(1, claim, "main-matrix settings of SARL and another trained policy")
+    stat = {m: by(main, "policy", m) for m in
+            ("success", "collision", "timeout", "time_to_goal", "space_compliance",
+             "average_acceleration", "average_jerk", "min_distance", "discounted_return")}
+    drop = density_change(main, "policy", "success")
+    spl_change = density_change(main, "policy", "spl")
+    parts = [rank_part("SARL has the highest success", stat["success"], "success", "sarl")]
+    parts.append(Part(
+        "SARL's success is the least sensitive to density (drop from the smallest to the "
+        "largest crowd)",
+        None if "sarl" not in drop else all(_at_most(drop["sarl"], d)
+                                            for d in drop.values()),
+        f"success drop: {_fmt_values(drop)}"))
+    timeouts = {}
+    details = []
+    for policy, success in stat["success"].items():
+        failure = 1.0 - success.mean
+        collision = stat["collision"][policy].mean
+        timeouts[policy] = failure <= 1e-12 or collision <= COLLISION_SHARE * failure
+        details.append(f"{_label(policy)} failures {failure:.3f} of {success.n}, "
+                       f"collisions {collision:.3f}")
+    parts.append(Part("every policy's failures are timeouts (collisions ≤ 10 % of failures)",
+                      all(timeouts.values()), "; ".join(details)))
+    parts.append(rank_part("SARL has the lowest time to goal", stat["time_to_goal"],
+                           "time_to_goal", "sarl"))
+    sc = {k: s for k, s in stat["space_compliance"].items() if s.n}
+    parts.append(Part(
+        "SARL's space compliance is comparable to the others' (within 0.05)",
+        None if "sarl" not in sc else all(abs(sc["sarl"].mean - s.mean) <= ROBUST
+                                          for s in sc.values()),
+        _groups_text("space_compliance", stat["space_compliance"])))
+    parts.append(Part(
+        "the number of humans does not affect SARL's SPL (change ≤ 0.05), and affects it "
+        "least",
+        None if "sarl" not in spl_change else (
+            abs(spl_change["sarl"]) <= ROBUST
+            and all(abs(spl_change["sarl"]) <= abs(c) + TOL_UNIT for c in spl_change.values())),
+        f"SPL drop: {_fmt_values(spl_change)}"))
+    parts += [rank_part("SARL has the lowest acceleration", stat["average_acceleration"],
+                        "average_acceleration", "sarl"),
+              rank_part("SARL has the lowest jerk", stat["average_jerk"], "average_jerk",
+                        "sarl"),
+              rank_part("SARL keeps the largest minimum distance", stat["min_distance"],
+                        "min_distance", "sarl"),
+              rank_part("SARL has the highest return", stat["discounted_return"],
+                        "discounted_return", "sarl")]
+    numbers = _numbers(**stat)
+    numbers.update(success_drop=drop, spl_drop=spl_change, failures_are_timeouts=timeouts)
+    return _finding(1, claim, _population(main, "main matrix (trained policies, 9 training x "
+                                                "6 test settings)"), parts, numbers)
+
+
+def _population(rows: Sequence[Row], what: str) -> str:
+    settings = {tuple(_key(r, k) for k in ("policy", "train_scenario", "train_human_model",
+                                            "scenario", "human_model", "n_humans", "noise"))
+                for r in rows}
+    episodes = pooled(rows, "success").n
+    return f"{what}: {len(settings)} settings, {episodes} episodes"
+
+
+def finding_2(rows: Sequence[Row]) -> Finding:
+    claim = ("baselines succeed less than SARL, fall with density, are less social than the "
+             "trained policies; SFM is the hardest test model, then HSFM, then ORCA")
+    base = _select(_noiseless(rows), policy=_in(*BASELINES), scenario=_in("cc", "pt"),
+                   human_model=_in(*MODELS))
+    if not base:
+        return _no_data(2, claim, "baseline settings in CC or PT")
+    main = main_matrix(rows)
+    drop = density_change(base, "policy", "success")
+    by_model = by(base, "human_model", "success")
+    parts = [Part("every baseline's success falls with density (by more than 0.02)",
+                  all(d > TOL_UNIT for d in drop.values()) if drop else None,
+                  f"success drop: {_fmt_values(drop)}")]
+    have = {k: s.mean for k, s in by_model.items() if s.n}
+    parts.append(Part(
+        "success by test model: SFM lowest, then HSFM, then ORCA",
+        None if not all(m in have for m in MODELS) else (
+            _at_most(have["sfm"], have["hsfm"])
+            and _at_most(have["hsfm"], have["orca"])),
+        _groups_text("success", by_model)))
+    success = by(base + _select(main, policy=_in("sarl")), "policy", "success")
+    parts.append(rank_part("every baseline's success is below SARL's", success, "success",
+                           "sarl"))
+    stats: dict[str, dict[str, Stat]] = {"success": success}
+    for metric, text in (("space_compliance", "space compliance"),
+                         ("min_distance", "minimum distance")):
+        groups = by(base + main, "policy", metric)
+        stats[metric] = groups
+        b = [s.mean for k, s in groups.items() if k in BASELINES and s.n]
+        t = [s.mean for k, s in groups.items() if k in TRAINED and s.n]
+        parts.append(Part(f"every baseline's {text} is below every trained policy's",
+                          None if not (b and t) else all(not_worse(metric, y, x)
+                                                         for x in b for y in t),
+                          _groups_text(metric, groups)))
+    numbers = _numbers(success_by_test_model=by_model, **stats)
+    numbers["success_drop"] = drop
+    return _finding(2, claim, _population(base, "baselines BP, SSP, ORCA in CC and PT"),
+                    parts, numbers)
+
+
+def finding_3(rows: Sequence[Row]) -> Finding:
+    claim = ("training in HS gives SARL the best time to goal, acceleration, jerk, space "
+             "compliance and return; HS and CC reach 100 % success; PT has the lowest SPL")
+    sarl = _select(main_matrix(rows), policy=_in("sarl"))
+    if {_key(r, "train_scenario") for r in sarl} != set(TRAIN_SCENARIOS):
+        return _no_data(3, claim, "main-matrix SARL settings of all three training scenarios")
+    metrics = ("success", "time_to_goal", "spl", "average_acceleration", "average_jerk",
+               "space_compliance", "discounted_return")
+    stat = {m: by(sarl, "train_scenario", m) for m in metrics}
+    s, spl = stat["success"], stat["spl"]
+    parts = [rank_part("HS has the lowest time to goal", stat["time_to_goal"], "time_to_goal",
+                       "hs"),
+             Part("HS and CC reach 100 % success (≥ 0.98)",
+                  s["hs"].mean >= NEAR_ALL and s["cc"].mean >= NEAR_ALL,
+                  _groups_text("success", s)),
+             Part("HS and CC have similar SPL (within 0.05), PT the lowest",
+                  None if not all(spl[k].n for k in TRAIN_SCENARIOS) else (
+                      abs(spl["hs"].mean - spl["cc"].mean) <= ROBUST
+                      and rank_part("", spl, "spl", "pt", best=False).holds is True),
+                  _groups_text("spl", spl)),
+             rank_part("HS has the lowest acceleration", stat["average_acceleration"],
+                       "average_acceleration", "hs"),
+             rank_part("HS has the lowest jerk", stat["average_jerk"], "average_jerk", "hs"),
+             rank_part("HS has the largest space compliance", stat["space_compliance"],
+                       "space_compliance", "hs"),
+             rank_part("HS has the highest return", stat["discounted_return"],
+                       "discounted_return", "hs")]
+    return _finding(3, claim, _population(sarl, "SARL on the main matrix, by training "
+                                                "scenario"), parts, _numbers(**stat))
+
+
+def _training_model_finding(rows: Sequence[Row], number: int, claim: str,
+                            spec: Sequence[tuple[str, str, str, bool]],
+                            robust_model: str | None = None) -> Finding:
+    """A claim about SARL-HS grouped by training model; ``spec`` is (text, metric, model,
+    best); ``robust_model``: also check that it has the smallest success drop with density.
+    The same parts on all trained policies of the main matrix are printed beside."""
+
+    def parts_of(population: Sequence[Row]) -> tuple[list[Part], dict[str, Any]]:
+        stats = {m: by(population, "train_human_model", m) for _, m, _, _ in spec}
+        parts = [rank_part(text, stats[m], m, model, best) for text, m, model, best in spec]
+        numbers = _numbers(**stats)
+        if robust_model is not None:
+            drop = density_change(population, "train_human_model", "success")
+            parts.append(Part(
+                f"{_label(robust_model)}-trained policies are the most robust to density "
+                "(smallest success drop)",
+                None if robust_model not in drop else all(
+                    _at_most(drop[robust_model], d) for d in drop.values()),
+                f"success drop: {_fmt_values(drop)}"))
+            numbers["success_drop"] = drop
+        return parts, numbers
+
+    population = sarl_hs(rows)
+    if {_key(r, "train_human_model") for r in population} != set(MODELS):
+        return _no_data(number, claim, "SARL-HS settings of all three training models")
+    parts, numbers = parts_of(population)
+    everyone = main_matrix(rows)
+    wide_parts, wide_numbers = parts_of(everyone)
+    numbers["all_trained_policies"] = wide_numbers
+    held = sum(p.holds is True for p in wide_parts)
+    beside = (f"all trained policies of the main matrix ({_population(everyone, 'all')}): "
+              f"{_verdict(wide_parts)}, {held} of {len(wide_parts)} parts hold; "
+              + "; ".join(f"{p.text}: {_mark(p.holds)} ({p.detail})" for p in wide_parts))
+    return _finding(number, claim, _population(population, "SARL-HS on the main matrix, by "
+                                                           "training model"),
+                    parts, numbers, beside)
+
+
+def finding_4(rows: Sequence[Row]) -> Finding:
+    return _training_model_finding(
+        rows, 4, "HSFM-trained policies have the shortest paths, the lowest time to goal and "
+                 "the highest return",
+        [("HSFM-trained have the shortest path", "path_length", "hsfm", True),
+         ("HSFM-trained have the lowest time to goal", "time_to_goal", "hsfm", True),
+         ("HSFM-trained have the highest return", "discounted_return", "hsfm", True)])
+
+
+def finding_5(rows: Sequence[Row]) -> Finding:
+    return _training_model_finding(
+        rows, 5, "SFM-trained policies have the highest space compliance, the lowest "
+                 "acceleration and jerk and the most robustness to density",
+        [("SFM-trained have the highest space compliance", "space_compliance", "sfm", True),
+         ("SFM-trained have the lowest acceleration", "average_acceleration", "sfm", True),
+         ("SFM-trained have the lowest jerk", "average_jerk", "sfm", True)],
+        robust_model="sfm")
+
+
+def finding_6(rows: Sequence[Row]) -> Finding:
+    return _training_model_finding(
+        rows, 6, "ORCA-trained policies have the worst space compliance, minimum distance, "
+                 "acceleration and jerk",
+        [("ORCA-trained have the lowest space compliance", "space_compliance", "orca", False),
+         ("ORCA-trained keep the smallest minimum distance", "min_distance", "orca", False),
+         ("ORCA-trained have the highest acceleration", "average_acceleration", "orca",
+          False),
+         ("ORCA-trained have the highest jerk", "average_jerk", "orca", False)])
+
+
+def _within(metric: str, value: Stat, reference: Stat, worse_by: float) -> bool | None:
+    """``value`` is worse than ``reference`` on ``metric`` by at most ``worse_by`` (absolute
+    for [0, 1] metrics, relative otherwise); None without data."""
+    if not (value.n and reference.n):
+        return None
+    higher = metric in HIGHER_IS_BETTER
+    bound = worse_by if metric in UNIT_METRICS else worse_by * abs(reference.mean)
+    return value.mean >= reference.mean - bound if higher else \
+        value.mean <= reference.mean + bound
+
+
+def finding_7(rows: Sequence[Row]) -> Finding:
+    claim = ("SARL trained in CC (HSFM) keeps 100 % success with static obstacles (CCSO); "
+             "time to goal and speed slightly worse; social metrics do not deteriorate")
+    sarl = _select(_noiseless(rows), policy=_in("sarl"), train_scenario=_in("cc"),
+                   train_human_model=_in("hsfm"), human_model=_in("hsfm"))
+    ccso = [r for r in sarl if _key(r, "scenario") == "ccso"]
+    sizes = {_n(r) for r in ccso}
+    cc = [r for r in sarl if _key(r, "scenario") == "cc" and _n(r) in sizes]
+    if not ccso or not cc:
+        return _no_data(7, claim, "SARL-CC-HSFM settings in both CC and CCSO (HSFM humans)")
+    metrics = ("success", "time_to_goal", "average_speed", "space_compliance", "min_distance",
+               "average_acceleration", "average_jerk")
+    stat = {m: {"cc": pooled(cc, m), "ccso": pooled(ccso, m)} for m in metrics}
+
+    def part(text: str, metric: str, bound: float) -> Part:
+        return Part(text, _within(metric, stat[metric]["ccso"], stat[metric]["cc"], bound),
+                    _groups_text(metric, stat[metric]))
+
+    parts = [Part("CCSO success is 100 % (≥ 0.98)",
+                  stat["success"]["ccso"].mean >= NEAR_ALL,
+                  _groups_text("success", stat["success"])),
+             part("CCSO time to goal is at most 20 % longer", "time_to_goal", SLIGHT),
+             part("CCSO speed is at most 20 % lower", "average_speed", SLIGHT),
+             part("CCSO space compliance within 0.05 of CC's", "space_compliance", ROBUST),
+             part("CCSO minimum distance at most 20 % smaller", "min_distance", SLIGHT),
+             part("CCSO acceleration at most 20 % higher", "average_acceleration", SLIGHT),
+             part("CCSO jerk at most 20 % higher", "average_jerk", SLIGHT)]
+    return _finding(7, claim, _population(cc + ccso, "SARL-CC-HSFM in CC and CCSO, HSFM "
+                                                     "humans"), parts, _numbers(**stat))
+
+
+def finding_8(rows: Sequence[Row]) -> Finding:
+    claim = ("SARL trained in HS keeps a very high success and an unchanged space compliance "
+             "under measurement noise up to σ = 30 %")
+    sarl = _select([r for r in rows if _visible(r)], policy=_in("sarl"),
+                   train_scenario=_in("hs"), train_human_model=_in(*MODELS),
+                   scenario=_in("cc", "pt"), human_model=_in("hsfm"))
+    noisy = [r for r in sarl if _noise(r) > 0.0]
+    if not noisy:
+        return _no_data(8, claim, "noisy tests of HS-trained SARL")
+    crowd = {_n(r) for r in noisy}
+    same = {(_key(r, "train_human_model"), _key(r, "scenario")) for r in noisy}
+    tested = [r for r in sarl if _n(r) in crowd
+              and (_key(r, "train_human_model"), _key(r, "scenario")) in same]
+    reference = [r for r in tested if _noise(r) == 0.0]
+    if not reference:
+        return _no_data(8, claim, "σ = 0 tests of the noisy settings")
+    sigma = lambda r: f"{_noise(r):g}"  # noqa: E731
+    success = by(tested, sigma, "success")
+    sc = by(tested, sigma, "space_compliance")
+    largest = f"{max(_noise(r) for r in noisy):g}"
+    noisy_keys = [k for k in success if k != "0"]
+    parts = [Part("success ≥ 0.9 at every σ", all(success[k].mean >= VERY_HIGH
+                                                  for k in noisy_keys),
+                  _groups_text("success", success)),
+             Part(f"success at σ = {largest} within 0.05 of σ = 0",
+                  success["0"].mean - success[largest].mean <= ROBUST,
+                  f"σ 0: {success['0'].text()}, σ {largest}: {success[largest].text()}"),
+             Part("space compliance within 0.05 of σ = 0 at every σ",
+                  None if not sc["0"].n else all(abs(sc[k].mean - sc["0"].mean) <= ROBUST
+                                                 for k in noisy_keys if sc[k].n),
+                  _groups_text("space_compliance", sc))]
+    return _finding(8, claim, _population(tested, f"SARL-HS, CC and PT, {sorted(crowd)} HSFM "
+                                                  "humans, by σ (σ = 0 on the same settings)"),
+                    parts, _numbers(success_by_noise=success, space_compliance_by_noise=sc))
+
+
+def finding_9(rows: Sequence[Row]) -> Finding:
+    claim = ("cross-scenario: CC-on-PT navigates better (success, time to goal, SPL), "
+             "PT-on-CC is more social (space compliance, minimum distance, acceleration, jerk)")
+    sarl = _select(main_matrix(rows), policy=_in("sarl"))
+    label = lambda r: f"{_key(r, 'train_scenario')}-on-{_key(r, 'scenario')}"  # noqa: E731
+    cross = [r for r in sarl if label(r) in ("cc-on-pt", "pt-on-cc")]
+    if {label(r) for r in cross} != {"cc-on-pt", "pt-on-cc"}:
+        return _no_data(9, claim, "SARL trained in CC tested in PT and trained in PT tested "
+                                  "in CC")
+    spec = [("CC-on-PT succeeds more", "success", "cc-on-pt"),
+            ("CC-on-PT has the lower time to goal", "time_to_goal", "cc-on-pt"),
+            ("CC-on-PT has the higher SPL", "spl", "cc-on-pt"),
+            ("PT-on-CC has the higher space compliance", "space_compliance", "pt-on-cc"),
+            ("PT-on-CC keeps the larger minimum distance", "min_distance", "pt-on-cc"),
+            ("PT-on-CC has the lower acceleration", "average_acceleration", "pt-on-cc"),
+            ("PT-on-CC has the lower jerk", "average_jerk", "pt-on-cc")]
+    stats = {m: by(cross, label, m) for _, m, _ in spec}
+    parts = [rank_part(text, stats[m], m, who) for text, m, who in spec]
+    return _finding(9, claim, _population(cross, "SARL, CC-on-PT and PT-on-CC"), parts,
+                    _numbers(**stats))
+
+
+def finding_10(rows: Sequence[Row]) -> Finding:
+    claim = ("unseen scenarios (PeT, RC, CN): HS-trained SARL navigates best, PT-trained is "
+             "least suitable, CC/PT-trained succeed less than in CC/PT")
+    unseen = _select(_noiseless(rows), policy=_in("sarl"), scenario=_in(*UNSEEN),
+                     human_model=_in("hsfm"), train_scenario=_in(*TRAIN_SCENARIOS))
+    if {_key(r, "train_scenario") for r in unseen} != set(TRAIN_SCENARIOS):
+        return _no_data(10, claim, "unseen-scenario tests of SARL of all three training "
+                                   "scenarios")
+    spec = [("HS-trained succeed most", "success", "hs", True),
+            ("HS-trained are fastest", "average_speed", "hs", True),
+            ("HS-trained have the highest SPL", "spl", "hs", True),
+            ("HS-trained have the lowest time to goal", "time_to_goal", "hs", True),
+            ("PT-trained succeed least", "success", "pt", False)]
+    stats = {m: by(unseen, "train_scenario", m) for _, m, _, _ in spec}
+    parts = [rank_part(text, stats[m], m, who, best) for text, m, who, best in spec]
+    main = by(_select(main_matrix(rows), policy=_in("sarl")), "train_scenario", "success")
+    lower = [_at_most(stats["success"][k].mean, main[k].mean)
+             for k in ("cc", "pt") if k in main and main[k].n]
+    parts.append(Part("CC- and PT-trained succeed less in the unseen scenarios than on the "
+                      "main matrix", all(lower) if len(lower) == 2 else None,
+                      f"main matrix {_groups_text('success', main)}"))
+    return _finding(10, claim, _population(unseen, "SARL in PeT, RC and CN, HSFM humans, by "
+                                                   "training scenario"),
+                    parts, _numbers(**stats, success_main_matrix=main))
+
+
+def cross_model_ratios(rows: Sequence[Row], metric: str) -> dict[str, float]:
+    """``{"X-on-Y": pooled metric of the policy trained in X tested in Y / tested in X}``
+    over ``rows`` (one policy family in one scenario, all crowd sizes pooled)."""
+    groups: dict[tuple[str, str], list[Row]] = defaultdict(list)
+    for r in rows:
+        groups[(_key(r, "train_human_model"), _key(r, "human_model"))].append(r)
+    ratios = {}
+    for (train, test), group in sorted(groups.items()):
+        if train == test or (train, train) not in groups:
+            continue
+        num, den = pooled(group, metric), pooled(groups[(train, train)], metric)
+        if num.n and den.n and den.mean != 0:
+            ratios[f"{train}-on-{test}"] = num.mean / den.mean
+    return ratios
+
+
+def finding_11(rows: Sequence[Row]) -> Finding:
+    claim = ("cross-model (SARL-HS in CC): SFM/HSFM-trained tested in ORCA have higher space "
+             "compliance and lower acceleration; ORCA-trained tested in SFM/HSFM accelerate "
+             "more")
+    cc = [r for r in sarl_hs(rows) if _key(r, "scenario") == "cc"]
+    sc = cross_model_ratios(cc, "space_compliance")
+    acc = cross_model_ratios(cc, "average_acceleration")
+    into_orca, from_orca = ("sfm-on-orca", "hsfm-on-orca"), ("orca-on-sfm", "orca-on-hsfm")
+    if not all(k in acc for k in (*into_orca, *from_orca)):
+        return _no_data(11, claim, "SARL-HS tested in CC in every training and test model")
+
+    def ratio_text(values: Mapping[str, float]) -> str:
+        return ", ".join(f"{k.replace('-on-', '→')} {v:.3f}" for k, v in values.items())
+
+    parts = [Part("SFM- and HSFM-trained tested in ORCA: space compliance ratio ≥ 1",
+                  all(not_worse("ratio", sc.get(k, math.nan), 1.0) for k in into_orca)
+                  if all(k in sc for k in into_orca) else None,
+                  f"space compliance ratios: {ratio_text(sc)}"),
+             Part("SFM- and HSFM-trained tested in ORCA: acceleration ratio ≤ 1",
+                  all(not_worse("ratio", 1.0, acc[k]) for k in into_orca),
+                  f"acceleration ratios: {ratio_text(acc)}"),
+             Part("ORCA-trained tested in SFM and HSFM: acceleration ratio ≥ 1",
+                  all(not_worse("ratio", acc[k], 1.0) for k in from_orca),
+                  f"acceleration ratios: {ratio_text(acc)}")]
+    return _finding(11, claim, _population(cc, "SARL-HS tested in CC, trained-in-X tested-in-Y "
+                                               "over tested-in-X"), parts,
+                    {"space_compliance_ratio": sc, "acceleration_ratio": acc})
+
+
+def finding_12(rows: Sequence[Row]) -> Finding:
+    claim = "the training human model matters more than the test model (SARL-HS)"
+    population = sarl_hs(rows)
+    if {_key(r, "train_human_model") for r in population} != set(MODELS) or \
+            {_key(r, "human_model") for r in population} != set(MODELS):
+        return _no_data(12, claim, "SARL-HS settings of every training and test model")
+    parts = []
+    numbers: dict[str, Any] = {}
+    for metric in ("path_length", "time_to_goal", "space_compliance", "average_acceleration",
+                   "average_jerk"):
+        train = {k: s.mean for k, s in by(population, "train_human_model", metric).items()
+                 if s.n}
+        test = {k: s.mean for k, s in by(population, "human_model", metric).items() if s.n}
+        if len(train) < 2 or len(test) < 2:
+            parts.append(Part(f"{NAMES[metric]}: spread by training model > by test model",
+                              None, "too few groups with successful episodes"))
+            continue
+        spread_train = max(train.values()) - min(train.values())
+        spread_test = max(test.values()) - min(test.values())
+        tol = tolerance(metric, max(train.values(), key=abs), max(test.values(), key=abs))
+        parts.append(Part(f"{NAMES[metric]}: spread by training model > by test model",
+                          spread_train - spread_test > tol,
+                          f"spread by training model {spread_train:.3f}, by test model "
+                          f"{spread_test:.3f}"))
+        numbers[metric] = {"by_training_model": train, "by_test_model": test,
+                           "spread_training": spread_train, "spread_test": spread_test}
+    return _finding(12, claim, _population(population, "SARL-HS on the main matrix"), parts,
+                    numbers)
+
+
+CHECKS = (finding_1, finding_2, finding_3, finding_4, finding_5, finding_6, finding_7,
+          finding_8, finding_9, finding_10, finding_11, finding_12)
+
+
+def check_findings(rows: Sequence[Row]) -> list[Finding]:
+    """The study's findings, in order, against ``rows`` (per-setting or per-episode)."""
+    rows = list(rows)
+    return [check(rows) for check in CHECKS]
+
+
+def reading(finding: Finding) -> str:
+    """The finding's reading in one line: verdict, parts that hold, parts that do not."""
+    known = [p for p in finding.parts if p.holds is not None]
+    held = [p for p in known if p.holds]
+    failed = [p.text for p in known if not p.holds]
+    missing = [p.text for p in finding.parts if p.holds is None]
+    line = f"**{finding.verdict}**"
+    if known:
+        line += f", {len(held)} of {len(known)} parts hold"
+    if failed:
+        line += "; not: " + "; ".join(failed)
+    if missing:
+        line += "; no data: " + "; ".join(missing)
+    if finding.verdict == "no data":
+        line += f" ({finding.evidence})"
+    return line
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def findings_markdown(findings: Sequence[Finding]) -> str:
+    """A Markdown summary table (one line per finding), then every finding's parts."""
+    lines = ["| # | the paper's finding | ours |", "|---|---|---|"]
+    lines += [f"| {f.number} | {_cell(f.claim)} | {_cell(reading(f))} |" for f in findings]
+    for f in findings:
+        lines += ["", f"## {f.number}. {f.claim}: {f.verdict}", ""]
+        if f.population:
+            lines += [f"Population: {f.population}.", ""]
+        for p in f.parts:
+            mark = {True: "holds", False: "**does not hold**", None: "no data"}[p.holds]
+            lines.append(f"- {p.text}: {mark}. {p.detail}")
+        if f.verdict == "no data" and not f.parts:
+            lines.append(f"- {f.evidence}")
+        if f.beside:
+            lines += ["", f"Beside: {f.beside}"]
+    return "\n".join(lines) + "\n"
