@@ -20,6 +20,8 @@ from omegaconf import OmegaConf
 
 from socialzoo.experiments import study
 from socialzoo.experiments.resolvers import parallel_jobs, scaled
+from socialzoo.experiments.study import figures as study_figures
+from socialzoo.experiments.study import hydra_configs
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -164,7 +166,7 @@ def test_launchers_compose(launcher, installed, package, experiment, monkeypatch
     if not installed:
         pytest.skip(f"{package} is not installed (pip install 'socialzoo[...]')")
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
-    cfg = study._compose(study.primary_config(experiment),
+    cfg = hydra_configs._compose(study.primary_config(experiment),
                          [f"+experiment={experiment}", f"hydra/launcher={launcher}"])
     launch = OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
     cores = 2 if experiment == "study_train" else 1
@@ -175,7 +177,7 @@ def test_launchers_compose(launcher, installed, package, experiment, monkeypatch
         assert (launch["timeout_min"], launch["max_num_timeout"]) == \
             ((1440, 5) if experiment == "study_train" else (240, 0))
         assert launch["submitit_folder"].startswith(str(cfg.hydra.sweep.dir))
-        tuned = study._compose(study.primary_config(experiment),
+        tuned = hydra_configs._compose(study.primary_config(experiment),
                                [f"+experiment={experiment}", f"hydra/launcher={launcher}",
                                 "hydra.launcher.partition=cpu"])
         assert tuned.hydra.launcher.partition == "cpu"
@@ -416,9 +418,9 @@ def test_every_figure_draws_from_a_full_study(tmp_path, monkeypatch):
 
     drawn = []
     monkeypatch.setattr(matplotlib.figure.Figure, "tight_layout", lambda self, *a, **k: None)
-    monkeypatch.setattr(study._Figures, "save",
+    monkeypatch.setattr(study_figures._Figures, "save",
                         lambda self, fig, name: (drawn.append(name), plt.close(fig)))
-    figures = study._Figures(_synthetic_study(), tmp_path, pdf=False)
+    figures = study_figures._Figures(_synthetic_study(), tmp_path, pdf=False)
     figures.draw_all()
     assert figures.notes == []
     assert set(drawn) == {
