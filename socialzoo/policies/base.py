@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import inspect
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,21 +34,7 @@ from socialzoo.envs.observations import (  # noqa: F401  (re-exported for polici
     RobotObservation,
     robot_parts,
 )
-
-POLICIES: dict[str, type[RobotPolicy]] = {}
-
-
-def register_policy(name: str) -> Callable[[type[RobotPolicy]], type[RobotPolicy]]:
-    """Class decorator registering a robot policy under ``name``."""
-
-    def decorate(cls: type[RobotPolicy]) -> type[RobotPolicy]:
-        if name in POLICIES and POLICIES[name] is not cls:
-            raise ValueError(f"robot policy {name!r} is already registered")
-        cls.name = name
-        POLICIES[name] = cls
-        return cls
-
-    return decorate
+from socialzoo.utils.registry import Registry
 
 
 def make_policy(name: str, **options: Any) -> RobotPolicy:
@@ -113,6 +98,16 @@ class RobotPolicy(ABC):
         """
         return np.stack([np.asarray(self.act({"robot": robot[k], "neighbours": humans[k]}))
                          for k in range(robot.shape[0])])
+
+
+#: Registered robot policies by name.
+POLICIES = Registry("robot policy", RobotPolicy)
+
+
+def register_policy(name: str, cls: type[RobotPolicy] | None = None) -> Any:
+    """Register a robot policy class under ``name``: the decorator ``@register_policy("x")``
+    or ``register_policy("x", Cls)``."""
+    return POLICIES.register(name, cls)
 
 
 def goal_velocity(robot: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from socialzoo.scenarios.kernels import rotate_goal_lists
+from socialzoo.utils.registry import Registry
 
 #: Ranges of the optional randomised human attributes (spec "Agents"): v0 in m/s, r in m.
 RANDOM_V_MAX_RANGE = (0.5, 1.5)
@@ -318,7 +319,7 @@ def advance_goal_lists(layout: Layout, position: np.ndarray) -> np.ndarray:
 # -- registry -----------------------------------------------------------------------------
 
 #: Registered scenario classes by name.
-SCENARIOS: dict[str, type[Scenario]] = {}
+SCENARIOS = Registry("scenario", Scenario)
 
 
 def register_scenario(name: str, cls: type[S] | None = None) -> Any:
@@ -327,20 +328,7 @@ def register_scenario(name: str, cls: type[S] | None = None) -> Any:
     Usable as ``register_scenario("x", Cls)`` or as the decorator ``@register_scenario("x")``.
     Raises ValueError when the name is taken by another class.
     """
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"scenario name must be a non-empty string, got {name!r}")
-
-    def _register(scenario_cls: type[S]) -> type[S]:
-        if not (isinstance(scenario_cls, type) and issubclass(scenario_cls, Scenario)):
-            raise ValueError(f"{scenario_cls!r} is not a Scenario subclass")
-        existing = SCENARIOS.get(name)
-        if existing is not None and existing is not scenario_cls:
-            raise ValueError(f"scenario {name!r} is already registered ({existing.__name__})")
-        scenario_cls.name = name
-        SCENARIOS[name] = scenario_cls
-        return scenario_cls
-
-    return _register if cls is None else _register(cls)
+    return SCENARIOS.register(name, cls)
 
 
 def make_scenario(name: str, **params: Any) -> Scenario:
