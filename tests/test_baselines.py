@@ -32,6 +32,7 @@ def test_bp_heads_straight_to_the_goal_at_v_max():
     np.testing.assert_allclose(make_policy("bp").act(humans_in_the_way), [0.0, 1.0], atol=1e-7)
 
 
+@pytest.mark.slow
 def test_bp_episode_is_a_straight_line():
     env = socialzoo.parallel_env(n_humans=0)
     policy = make_policy("bp")
@@ -63,6 +64,7 @@ def test_policies_refuse_envs_they_cannot_drive():
         make_policy("ssp").reset(env.config)
 
 
+@pytest.mark.slow
 def test_orca_robot_sidesteps_a_head_on_human():
     env = socialzoo.parallel_env(n_humans=1)
     orca = make_policy("orca")

@@ -191,6 +191,7 @@ def test_a_checkpoint_written_on_a_gpu_loads_on_the_cpu(tmp_path, monkeypatch):
 
 # --------------------------------------------------------------------------- end to end
 
+@pytest.mark.slow
 def test_train_cli_on_the_cpu_and_cuda_refused(tmp_path):
     run = tmp_path / "run"
     out = _run("train.py", [*TINY_TRAIN, "device=cpu", "train.collector=inline",
@@ -216,6 +217,7 @@ def test_train_cli_on_the_cpu_and_cuda_refused(tmp_path):
     assert "'device'" in out.stderr
 
 
+@pytest.mark.slow
 def test_learned_humans_cli_on_the_cpu(tmp_path):
     run = tmp_path / "crowd"
     out = _run("train.py", ["+experiment=learned_humans", "device=cpu", "n_humans=2",
@@ -231,6 +233,7 @@ def test_learned_humans_cli_on_the_cpu(tmp_path):
         assert out.returncode != 0 and "torch.cuda.is_available() is False" in out.stderr
 
 
+@pytest.mark.slow
 def test_evaluate_cli_on_the_cpu_and_cuda_refused(tmp_path):
     base = ["policy=sarl", f"checkpoint={SARL}", "scenario=cc", "n_humans=2", "trials=2",
             "workers=1", "+env.time_limit=10.0", "progress=false"]

@@ -4,19 +4,12 @@ tests/data/env_hashes.json in its own commit)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("env_hash", ROOT / "benchmarks" / "env_hash.py")
-env_hash = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(env_hash)
 
-
-def test_fingerprints_equal_the_reference():
+def test_fingerprints_equal_the_reference(env_hash):
     reference = json.loads(env_hash.REFERENCE.read_text())
     if not env_hash.same_host(reference.get("host"), env_hash.host()):
         pytest.skip(f"the reference was made on another kind of host ({reference.get('host')}); "
@@ -26,7 +19,7 @@ def test_fingerprints_equal_the_reference():
     assert env_hash.total(current) == reference["total"]
 
 
-def test_a_changed_behaviour_or_configuration_is_caught():
+def test_a_changed_behaviour_or_configuration_is_caught(env_hash):
     options = {"human_model": "sfm", "scenario": "cc", "n_humans": 2}
     base = env_hash.parallel_fingerprint(options)
     assert env_hash.parallel_fingerprint(options) == base  # deterministic
@@ -35,7 +28,7 @@ def test_a_changed_behaviour_or_configuration_is_caught():
     assert env_hash.compare({"a": base, "b": "x"}, {"a": pushed, "c": "y"}) == ["a", "b", "c"]
 
 
-def test_hosts_compare_by_architecture_and_numpy_cpu_features():
+def test_hosts_compare_by_architecture_and_numpy_cpu_features(env_hash):
     here = env_hash.host()
     assert env_hash.same_host(here, {**here, "llvm_cpu": "other", "numba": "0"})
     assert not env_hash.same_host(here, {**here, "numpy_cpu_features": ["SSE"]})

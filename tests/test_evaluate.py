@@ -76,6 +76,7 @@ def test_bad_config_fails_before_any_episode(tmp_path):
     assert not (tmp_path / "episodes.csv").exists()
 
 
+@pytest.mark.slow
 def test_evaluate_cli_multirun_then_plots(tmp_path):
     sweep = tmp_path / "sweep"
     cmd = [sys.executable, str(ROOT / "evaluate.py"), "--multirun", "policy=bp,ssp",

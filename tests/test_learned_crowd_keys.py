@@ -119,6 +119,7 @@ def test_a_legacy_config_check_sees_the_top_level_keys():
                        {**request, "human_policy": "learned"}, sections) == []
 
 
+@pytest.mark.slow
 def test_evaluate_cli_with_the_shipped_crowd(tmp_path):
     run = tmp_path / "learned"
     out = _run("evaluate.py", ["policy=orca", *LEARNED, "n_humans=3", "trials=2", "workers=1",
@@ -140,6 +141,7 @@ def test_evaluate_cli_with_the_shipped_crowd(tmp_path):
     assert "human_policy='learned' and env.human_policy='scripted' disagree" in bad.stderr
 
 
+@pytest.mark.slow
 def test_train_cli_with_the_shipped_crowd(tmp_path):
     run = tmp_path / "run"
     out = _run("train.py", ["scenario=cc", "human_model=sfm", "n_humans=2", *LEARNED,

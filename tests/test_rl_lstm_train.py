@@ -36,6 +36,7 @@ def _rows(path):
         return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(handle)]
 
 
+@pytest.mark.slow
 def test_actor_critic_run_resumes_to_the_same_curve(tmp_path):
     straight, split = tmp_path / "straight", tmp_path / "split"
     ActorCriticTrainer(_ac_settings(12), straight, config={"run": 1}, progress=False,

@@ -34,6 +34,7 @@ def _rows(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_train_smoke_run_and_evaluate_the_checkpoint(tmp_path):
     run = tmp_path / "run"
     out = _run("train.py", [*TINY, f"hydra.run.dir={run}"], tmp_path)
@@ -85,6 +86,7 @@ def _curve(run):
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in _rows(run / "episodes.csv")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("collector,lag", [("process", 1), ("inline", 0)])
 def test_resume_gives_the_same_curve(tmp_path, collector, lag):
     straight, split = tmp_path / "straight", tmp_path / "split"

@@ -1,7 +1,6 @@
 """The robot sees static obstacles as neighbour rows after the humans (issue 17)."""
 
 import hashlib
-import importlib.util
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,9 +21,6 @@ from socialzoo.scenarios.base import Layout, Scenario, register_scenario
 ROOT = Path(__file__).resolve().parents[1]
 SARL = ROOT / "checkpoints" / "sarl_hs_hsfm_n5_s0" / "best.pt"
 HASHES = ROOT / "tests" / "data" / "env_hashes.json"
-_spec = importlib.util.spec_from_file_location("env_hash", ROOT / "benchmarks" / "env_hash.py")
-env_hash = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(env_hash)
 
 # robot at (0, -4) heading for (0, 4); human 0 stands far away at (6, 6)
 START, GOAL = (0.0, -4.0), (0.0, 4.0)
@@ -170,7 +166,7 @@ def _core_fingerprint(**options) -> str:
     return digest.hexdigest()
 
 
-def test_robot_sees_obstacles_false_is_bit_identical_to_the_obstacle_blind_robot():
+def test_robot_sees_obstacles_false_is_bit_identical_to_the_obstacle_blind_robot(env_hash):
     # recorded with the code before obstacle rows existed (commit d68e6aa), same functions,
     # on the host of benchmarks/env_hash.py's reference (exact bytes are per kind of host)
     assert _core_fingerprint() != _core_fingerprint(robot_sees_obstacles=False)

@@ -71,6 +71,7 @@ def test_batched_crowds_equal_separate_rollouts(seed, model):
             np.testing.assert_array_equal(together[key][:, b], alone[key])
 
 
+@pytest.mark.slow
 def test_threaded_batches_equal_serial_batches():
     from socialzoo.sim import set_sim_threads
 

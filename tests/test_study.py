@@ -258,6 +258,7 @@ TINY_TRAIN = ["policy=sarl", "scenario=cc", "human_model=sfm", "policy.training_
               "tensorboard=false", "+env.time_limit=20", "hydra/launcher=basic"]
 
 
+@pytest.mark.slow
 def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     runs, results, out = tmp_path / "train", tmp_path / "results", tmp_path / "report"
