@@ -12,7 +12,7 @@ import numbers
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeGuard
 
 from socialzoo.scenarios import make_scenario
 from socialzoo.sim import MODELS
@@ -391,7 +391,7 @@ def _distinct(models: str | tuple[str, ...]) -> tuple[str, ...]:
     return (models,) if isinstance(models, str) else tuple(dict.fromkeys(models))
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[numbers.Real]:
     return (isinstance(value, numbers.Real) and not isinstance(value, bool)
             and math.isfinite(value))
 

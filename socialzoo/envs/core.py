@@ -24,7 +24,7 @@ per static obstacle, ``n_obstacle_rows`` = K of them (see
 from __future__ import annotations
 
 import numbers
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,9 +166,9 @@ class SocialNavCore:
             config.discount)
         # the scripted crowd's substeps as one prepared model stepper (see _scripted_substeps)
         self._stepped = isinstance(self.model, SteppedModel)
-        self._stepper: tuple | None = None
+        self._stepper: tuple[Callable[[], None], np.ndarray] | None = None
         self._stepper_key: tuple = ()
-        self._records: list[dict[str, list] | None] = [None] * b
+        self._records: list[dict[str, np.ndarray] | None] = [None] * b
         # B = 1 with a record: the step's bookkeeping and recording are one kernel call
         # (kernels.finish_recorded_step) on these buffers of self._records[0]
         self._fused_record = record and b == 1
@@ -296,13 +296,14 @@ class SocialNavCore:
 
     # -- stepping ---------------------------------------------------------------------------
 
-    def step(self, robot_action: np.ndarray, human_action: np.ndarray | None = None,
+    def step(self, robot_action: np.ndarray | None, human_action: np.ndarray | None = None,
              human_given: np.ndarray | None = None) -> StepResult:
         """Advance every episode by one robot step (see the module docstring).
 
         Args:
             robot_action: [B, 2] float (velocity, or (v, omega) for a unicycle) or [B] int
-                (discrete action index); validated by the caller's API layer.
+                (discrete action index); validated by the caller's API layer. None only
+                without a robot (``config.robot`` False).
             human_action: [B, N, 2] preferred velocities (m/s) where ``human_given``.
             human_given: [B, N] bool; None: every human is scripted.
         """
@@ -313,12 +314,14 @@ class SocialNavCore:
             human_action, human_given = self._learned_actions(human_action, human_given)
         if not self.robot_present:
             return self._step_humans_only(human_action, human_given)
+        assert robot_action is not None  # every view passes one when there is a robot
         cfg = self.config
         s, robot = self.state, self.robot
         u = self.robot_velocity(robot_action, out=robot.velocity)
         lookahead = self._lookahead
         start_robot = robot.position.copy() if lookahead or self._any_obstacles else None
         if lookahead:
+            assert start_robot is not None  # copied above in lookahead mode
             ahead = lookahead_min_distance(start_robot, u, s.position, s.velocity, s.radius,
                                            robot.radius, cfg.robot_step)
         drive = self._drive_for(human_action, human_given)
@@ -327,8 +330,12 @@ class SocialNavCore:
             goal_distance = np.linalg.norm(s.goal - s.position, axis=-1)
             velocity_before = s.velocity.copy()
         min_dist = self._advance_humans(drive)
-        hit_obstacle = self._no_obstacle_hit if not self._any_obstacles else \
-            self._robot_obstacle_collision(start_robot, robot.position)
+        hit_obstacle: np.ndarray | None
+        if not self._any_obstacles:
+            hit_obstacle = self._no_obstacle_hit
+        else:
+            assert start_robot is not None  # copied above where there are obstacles
+            hit_obstacle = self._robot_obstacle_collision(start_robot, robot.position)
         if rewarded is None:
             human_reward = self.no_human_reward
         else:
@@ -393,6 +400,7 @@ class SocialNavCore:
             self._stepper = self.model.stepper(self.state, self._substeps,
                                                self.config.human_dt, obstacles, None, robot)
             self._stepper_key = (self.state, robot, obstacles, chunks)
+        assert self._stepper is not None  # built with its key
         run, min_dist = self._stepper
         min_dist.fill(np.inf)
         run()
@@ -430,8 +438,10 @@ class SocialNavCore:
                          ) -> tuple[np.ndarray, np.ndarray]:
         """The given actions completed with the learned crowd's intents for its humans
         that have no given action (given actions win)."""
+        learned = self.learned
+        assert learned is not None  # step() calls this only with a crowd controller
         own, seen_robot, others = self.human_observation(dtype=np.float32)
-        intent = self.learned.intent(own, seen_robot, others)
+        intent = learned.intent(own, seen_robot, others)
         drive = self._learned_mask[None] if human_given is None else \
             self._learned_mask[None] & ~human_given
         action, given = self._learned_action, self._learned_given
@@ -451,6 +461,7 @@ class SocialNavCore:
         s = self.state
         for b in slots:
             layout = self.layouts[b]
+            assert layout is not None  # the episode was reset
             moved = self.scenario.update(layout, s.position[b], s.velocity[b], self.rngs[b])
             s.goal[b] = layout.goal
             if np.count_nonzero(moved):
@@ -545,8 +556,10 @@ class SocialNavCore:
         static obstacle (``hit_obstacle`` [B])."""
         rec = self._records[b]
         layout = self.layouts[b]
+        assert rec is not None and layout is not None  # the episode was reset, recording
         collided_with: tuple[str, ...] = ()
         if outcome == COLLISION and distance is not None:
+            assert hit_obstacle is not None  # step() passes both (humans-only mode neither)
             collided_with = tuple(kind for kind, hit in (
                 ("human", distance[b] < 0.0), ("obstacle", bool(hit_obstacle[b]))) if hit)
         self.finished_records[b] = EpisodeRecord(

@@ -26,11 +26,16 @@ same instants the reward is computed at.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import cast
 
 import numba as nb
 import numpy as np
 
 WEIGHT_ORDER = ("progress", "arrival", "collision", "discomfort", "discomfort_dist", "effort")
+
+#: :func:`weights_tuple`: one float per name of :data:`WEIGHT_ORDER`.
+Weights = tuple[float, float, float, float, float, float]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -92,11 +97,15 @@ def human_step(position, velocity, velocity_before, goal_distance_before, goal, 
             reward[b, i] = r
 
 
-def weights_tuple(weights: dict[str, float]) -> tuple[float, ...]:
+def weights_tuple(weights: Mapping[str, float]) -> Weights:
     """The kernel's weight arguments in :data:`WEIGHT_ORDER`."""
-    return tuple(float(weights[k]) for k in WEIGHT_ORDER)
+    progress, arrival, collision, discomfort, discomfort_dist, effort = (
+        float(weights[k]) for k in WEIGHT_ORDER)
+    return progress, arrival, collision, discomfort, discomfort_dist, effort
 
 
 def first_goal_done(arrived: np.ndarray) -> np.ndarray:
     """[B] whether every human of each episode has reached its first goal."""
-    return arrived.all(axis=1) if arrived.shape[1] else np.ones(arrived.shape[0], dtype=bool)
+    # all(axis=1) of a 2-D array is an array (the stubs allow a numpy.bool for any shape)
+    return cast(np.ndarray, arrived.all(axis=1)) if arrived.shape[1] else \
+        np.ones(arrived.shape[0], dtype=bool)

@@ -43,7 +43,7 @@ Agents: ``"robot"`` and ``"human_0" ... "human_{n-1}"``. One ``step`` is one rob
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium.spaces import Box
@@ -57,6 +57,9 @@ from socialzoo.envs.infos import INFO_KEY, info_metrics
 from socialzoo.envs.observations import ROBOT_SIZE
 from socialzoo.envs.reward import OUTCOME_NAMES
 from socialzoo.metrics import episode_metrics
+
+if TYPE_CHECKING:
+    import pygame
 
 #: Features of each human in :meth:`SocialNavParallelEnv.state`.
 STATE_HUMAN_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading",
@@ -89,7 +92,7 @@ class SocialNavParallelEnv(ParallelEnv):
         self._zero_rewards = dict.fromkeys(self.possible_agents, 0.0)
         self._flags = {flag: dict.fromkeys(self.possible_agents, flag) for flag in (False, True)}
         self._dtype = np.dtype(self.config.obs_dtype)
-        self._window = None
+        self._window: pygame.Surface | None = None  # the window of render_mode='human'
         robot_obs = sz_spaces.robot_observation_space(self.config)
         human_obs = sz_spaces.human_observation_space(self.config)
         robot_act = sz_spaces.robot_action_space(self.config)
@@ -125,7 +128,7 @@ class SocialNavParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         self.core.reset(0, seed=seed)
         self.agents = list(self.possible_agents)
-        infos = {agent: {} for agent in self.agents}
+        infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):
@@ -171,7 +174,7 @@ class SocialNavParallelEnv(ParallelEnv):
             robot_info[INFO_KEY] = info_metrics(episode_metrics(
                 core.finished_records[0], gamma=self.config.gamma,
                 v_max=self.config.robot_v_max))
-        infos = {agent: {} for agent in self.agents}
+        infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
         infos["robot"] = robot_info
         observations = self._observations()
         if done:

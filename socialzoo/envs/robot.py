@@ -21,8 +21,9 @@ def discrete_action_set(v_max: float = 1.0) -> np.ndarray:
     return np.concatenate([np.zeros((1, 2)), moves])
 
 
-def clip_norm(velocity: np.ndarray, v_max: float) -> np.ndarray:
-    """Scale rows of ``velocity`` [..., 2] whose norm exceeds ``v_max`` back onto it."""
+def clip_norm(velocity: np.ndarray, v_max: float | np.ndarray) -> np.ndarray:
+    """Scale rows of ``velocity`` [..., 2] whose norm exceeds ``v_max`` (a float, or an
+    array broadcasting against [..., 1]) back onto it."""
     speed = np.linalg.norm(velocity, axis=-1, keepdims=True)
     scale = np.where(speed > v_max, v_max / np.maximum(speed, 1e-300), 1.0)
     return velocity * scale

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 
 from socialzoo.envs.config import EnvConfig
@@ -68,7 +70,8 @@ def check_robot_action(cfg: EnvConfig, action: object) -> np.ndarray:
 
 def check_vector_action(agent: str, action: object) -> np.ndarray:
     """Validate a 2-vector action: shape (2,), real, finite. Returns float64 [2]."""
-    if np.iscomplexobj(action):
+    # iscomplexobj takes any object (its dtype, else np.asarray's); the stubs want ArrayLike
+    if np.iscomplexobj(cast(npt.ArrayLike, action)):
         raise ValueError(f"action of {agent!r} must be real, got complex {action!r}")
     try:
         value = np.asarray(action, dtype=np.float64)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 import torch.nn.functional as F
@@ -117,8 +118,9 @@ class SARLValueNet(nn.Module):
         for layer in self.mlp1:
             x = layer(x)
         e = x  # [..., N, E], ReLU applied
-        first2: nn.Linear = self.mlp2[0]
-        first_att: nn.Linear = self.attention[0]
+        # Sequential indexing is typed Module; mlp() builds these first layers as Linear
+        first2 = cast(nn.Linear, self.mlp2[0])
+        first_att = cast(nn.Linear, self.attention[0])
         hidden2 = first2.out_features
         w_att = first_att.weight
         w_embed, w_glob = w_att.split([self.embed_dim, self.embed_dim], dim=1)

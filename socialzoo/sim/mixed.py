@@ -52,11 +52,13 @@ def per_model_params(names: Sequence[str], params: Mapping[str, object] | None
     if unused:
         raise ValueError(f"human_model_params has overrides for {unused}, which no agent "
                          f"follows (models: {sorted(set(names))})")
+    overrides: dict[str, Mapping[str, object]] = {}
     for key, value in params.items():
         if not isinstance(value, Mapping):
             raise ValueError(f"human_model_params[{key!r}] must be a mapping of parameter "
                              f"overrides, got {value!r}")
-    return {name: dict(params.get(name, {})) for name in names}
+        overrides[key] = value
+    return {name: dict(overrides.get(name, {})) for name in names}
 
 
 def make_crowd_model(models: str | Sequence[str],
@@ -133,7 +135,7 @@ class MixedModel(MotionModel):
     def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
                         v_max: np.ndarray) -> np.ndarray:
         """Each agent's own model's intent [..., N, 2] (m/s); the agent axis is -2."""
-        out = np.zeros(np.broadcast_shapes(position.shape, goal.shape))
+        out: np.ndarray = np.zeros(np.broadcast_shapes(position.shape, goal.shape))
         if out.ndim < 2 or out.shape[-2] != self.owner.shape[0]:
             raise ValueError(f"a mixed crowd's intents need positions [..., "
                              f"{self.owner.shape[0]}, 2] (one row per agent), got "
@@ -158,11 +160,12 @@ class MixedModel(MotionModel):
             run, _ = model.stepper(part, 1, dt, obstacles, drive, part_robot)
             others.append((run, mask, part, part_robot))
         run_last, _ = self.models[-1].stepper(state, 1, dt, obstacles, drive, robot)
-        recording = recorder is not None and recorder.active
+        active = recorder if recorder is not None and recorder.active else None
         for s in range(int(n_substeps)):
             for run, _, part, part_robot in others:
                 _copy_dynamic(part, state, self._everyone)
                 if part_robot is not None:
+                    assert robot is not None  # part_robot is robot's scratch copy
                     np.copyto(part_robot.position, robot.position)
                 run()
             run_last()  # in place, and it moves the robot (once)
@@ -171,9 +174,9 @@ class MixedModel(MotionModel):
             if robot is not None:
                 _lower_robot_gap(state.position, state.radius, robot.position, robot.radius,
                                  min_dist)
-            if recording:
-                _record(recorder, s, state)
-        if not recording:
+            if active is not None:
+                _record(active, s, state)
+        if active is None:
             self._velocity_heading_over(state, start_heading, n_substeps * dt)
         return min_dist
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -69,7 +70,7 @@ def signed_area(vertices: np.ndarray) -> float:
 
 
 def circle_to_polygon(
-    center: Sequence[float], radius: float, n_vertices: int = CIRCLE_POLYGON_VERTICES
+    center: Sequence[float] | np.ndarray, radius: float, n_vertices: int = CIRCLE_POLYGON_VERTICES
 ) -> np.ndarray:
     """Regular CCW polygon circumscribing a circle (its edges touch the circle).
 
@@ -89,7 +90,12 @@ def circle_to_polygon(
     return c + circumradius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
-def _parse_one(obstacle: Mapping, index: int) -> tuple[str, object]:
+#: What :func:`_parse_one` returns: a circle's (centre [2], radius) or the [V, 2] vertices
+#: of a polygon or segment.
+_Parsed = tuple[np.ndarray, float] | np.ndarray
+
+
+def _parse_one(obstacle: Mapping, index: int) -> tuple[str, _Parsed]:
     if not isinstance(obstacle, Mapping) or "type" not in obstacle:
         raise ValueError(f"obstacle {index} must be a dict with a 'type' key, got {obstacle!r}")
     kind = obstacle["type"]
@@ -141,11 +147,11 @@ def pack_obstacles(obstacles: Sequence[Mapping] | PackedObstacles | None) -> Pac
     for index, obstacle in enumerate(obstacles or ()):
         kind, data = _parse_one(obstacle, index)
         if kind == "circle":
-            center, radius = data
+            center, radius = cast(tuple[np.ndarray, float], data)
             circles.append((center[0], center[1], radius))
             polygons.append(circle_to_polygon(center, radius))
             continue
-        vertices = data
+        vertices = cast(np.ndarray, data)
         n = vertices.shape[0]
         n_edges = n if kind == "polygon" else 1
         for k in range(n_edges):

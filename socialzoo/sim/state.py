@@ -7,10 +7,11 @@ of a model kernel steps many crowds at once; a single crowd is simply B = 1.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+import numpy.typing as npt
 
 from socialzoo.sim.libm import atan2
 
@@ -94,7 +95,7 @@ class CrowdState:
                      self.angular_velocity[crowd])
 
     @classmethod
-    def from_init(cls, init: Mapping[str, object]) -> CrowdState:
+    def from_init(cls, init: Mapping[str, npt.ArrayLike]) -> CrowdState:
         """Build a validated state from an ``init`` mapping.
 
         ``init`` holds "position" [N,2] or [B,N,2], "velocity", "goal" (same shape),
@@ -198,17 +199,24 @@ class RobotState:
     ``visible``, let it repel/constrain the humans; humans never push the robot.
 
     Attributes:
-        position: [B, 2] m.  velocity: [B, 2] m/s.  radius: [B] m.  visible: [B] bool.
+        position: [B, 2] m.  velocity: [B, 2] m/s.  radius: [B] m.  visible: [B] bool
+        (not given or None: every crowd sees the robot).
     """
 
     position: np.ndarray
     velocity: np.ndarray
     radius: np.ndarray
-    visible: np.ndarray = field(default=None)  # type: ignore[assignment]
+    visible: np.ndarray
 
-    def __post_init__(self) -> None:
-        if self.visible is None:
-            self.visible = np.ones(self.position.shape[0], dtype=np.bool_)
+    # written out (the dataclass keeps it) so that the argument may be None while the
+    # attribute is always an array
+    def __init__(self, position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
+                 visible: np.ndarray | None = None) -> None:
+        self.position = position
+        self.velocity = velocity
+        self.radius = radius
+        self.visible = np.ones(position.shape[0], dtype=np.bool_) if visible is None \
+            else visible
 
     def slot(self, b: int) -> RobotState:
         """Crowd ``b``'s robot alone (B = 1), as views."""

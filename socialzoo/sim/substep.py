@@ -99,4 +99,6 @@ def thread_chunks(n_batch: int) -> int:
     """How many chunks to split B crowds into (1: run serially)."""
     if _SIM_THREADS <= 1 or n_batch < PARALLEL_MIN_CROWDS:
         return 1
-    return max(1, min(_SIM_THREADS, nb.config.NUMBA_NUM_THREADS, n_batch))
+    # numba.config sets its options with setattr at import (no stubs for them)
+    n_threads: int = nb.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    return max(1, min(_SIM_THREADS, n_threads, n_batch))
