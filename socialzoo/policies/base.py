@@ -22,15 +22,13 @@ from typing import Any
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.observations import (  # noqa: F401  (re-exported for policies)
+from socialzoo.envs.observations import (
     HUMAN_POSITION,
     HUMAN_RADIUS,
-    HUMAN_VELOCITY,
     ROBOT_GOAL,
     ROBOT_POSITION,
     ROBOT_RADIUS,
     ROBOT_V_MAX,
-    ROBOT_VELOCITY,
     RobotObservation,
     robot_parts,
 )

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.policies.base import (
+from socialzoo.envs.observations import (
     HUMAN_POSITION,
     HUMAN_RADIUS,
     HUMAN_VELOCITY,
@@ -21,6 +21,8 @@ from socialzoo.policies.base import (
     ROBOT_RADIUS,
     ROBOT_V_MAX,
     ROBOT_VELOCITY,
+)
+from socialzoo.policies.base import (
     RobotObservation,
     RobotPolicy,
     goal_velocity,

@@ -35,7 +35,8 @@ import torch
 from torch import nn
 
 from socialzoo.envs.config import EnvConfig
-from socialzoo.envs.core import (
+from socialzoo.envs.core import SocialNavCore
+from socialzoo.envs.observations import (
     HUMAN_POSITION,
     HUMAN_RADIUS,
     HUMAN_VELOCITY,
@@ -44,7 +45,6 @@ from socialzoo.envs.core import (
     ROBOT_RADIUS,
     ROBOT_V_MAX,
     ROBOT_VELOCITY,
-    SocialNavCore,
 )
 from socialzoo.envs.reward import lookahead_min_distance, step_reward
 from socialzoo.envs.robot import discrete_action_set
