@@ -305,6 +305,28 @@ class EnvConfig:
         return cls(**kwargs)
 
 
+def options_from_hydra(cfg: Any, **fields: Any) -> dict[str, Any]:
+    """The EnvConfig options of a resolved ``train.py`` / ``evaluate.py`` config: its
+    ``scenario`` and ``human_model`` groups, ``n_humans``, then ``fields`` (e.g. evaluate's
+    ``noise``), then its ``env`` section and the top-level env keys (``human_policy=...``,
+    :data:`socialzoo.utils.run_dirs.TOP_LEVEL_ENV_KEYS`), which win. ValueError when a key is
+    given both ways with different values."""
+    from omegaconf import OmegaConf
+
+    from socialzoo.utils.run_dirs import top_level_env_options
+
+    return {
+        "scenario": cfg.scenario.name,
+        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
+        "human_model": cfg.human_model.name,
+        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
+        "n_humans": cfg.n_humans,
+        **fields,
+        **(OmegaConf.to_container(cfg.env, resolve=True) or {}),
+        **top_level_env_options(cfg),
+    }
+
+
 def strict_bool(name: str, value: object) -> bool:
     """``value`` as a bool: True / False, or the strings "true" / "false" (any case);
     ValueError naming ``name`` for anything else ("no", "off", 0, 1, ...)."""

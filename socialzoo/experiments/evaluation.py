@@ -50,7 +50,6 @@ from socialzoo.utils.run_dirs import (
     open_run,
     run_lock,
     summary_stamp,
-    top_level_env_options,
 )
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
@@ -118,19 +117,10 @@ def setting_from_config(cfg: Any) -> EvalSetting:
     ``+env.human_policy=...`` both given with different values)."""
     from omegaconf import OmegaConf
 
-    from socialzoo.envs.config import strict_bool
+    from socialzoo.envs.config import options_from_hydra, strict_bool
 
-    env = {
-        "scenario": cfg.scenario.name,
-        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
-        "human_model": cfg.human_model.name,
-        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        "n_humans": cfg.n_humans,
-        "noise": cfg.noise,
-        "robot_visible": strict_bool("robot_visible", cfg.robot_visible),
-        **(OmegaConf.to_container(cfg.env, resolve=True) or {}),
-        **top_level_env_options(cfg),  # human_policy=learned human_checkpoint=PATH
-    }
+    env = options_from_hydra(cfg, noise=cfg.noise,
+                             robot_visible=strict_bool("robot_visible", cfg.robot_visible))
     return EvalSetting(policy=cfg.policy.name, env=env, trials=cfg.trials,
                        seed_offset=cfg.seed_offset, checkpoint=cfg.checkpoint,
                        policy_params=OmegaConf.to_container(cfg.policy.params, resolve=True))

@@ -33,7 +33,7 @@ import numpy as np
 import torch
 from torchrl.collectors import Collector
 
-from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.config import EnvConfig, options_from_hydra
 from socialzoo.envs.goal_frame_features import goal_frame_features, intent_from_action
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.envs.torchrl_humans import HumanGroupEnv
@@ -54,7 +54,6 @@ from socialzoo.utils.run_dirs import (
     open_training_run,
     run_lock,
     summary_stamp,
-    top_level_env_options,
 )
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
@@ -482,13 +481,7 @@ def settings_from_config(cfg) -> HumanTrainSettings:
     ``env``); ValueError naming an unknown option."""
     from omegaconf import OmegaConf
 
-    env_options = OmegaConf.to_container(cfg.env, resolve=True)
-    env = EnvConfig.from_kwargs(**{
-        "scenario": cfg.scenario.name,
-        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
-        "human_model": cfg.human_model.name,
-        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        "n_humans": cfg.n_humans, **env_options, **top_level_env_options(cfg)})
+    env = EnvConfig.from_kwargs(**options_from_hydra(cfg))
     options = OmegaConf.to_container(cfg.mappo, resolve=True)
     known = {f.name for f in dataclasses.fields(HumanTrainSettings)} - {"env", "seed", "device"}
     unknown = sorted(set(options) - known)

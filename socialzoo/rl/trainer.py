@@ -46,7 +46,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from socialzoo.envs.config import EnvConfig
+from socialzoo.envs.config import EnvConfig, options_from_hydra
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
 from socialzoo.networks.numerics import flush_denormals
@@ -69,7 +69,6 @@ from socialzoo.utils.run_dirs import (
     open_training_run,
     run_lock,
     summary_stamp,
-    top_level_env_options,
 )
 
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
@@ -243,14 +242,7 @@ def settings_from_config(cfg: Any) -> TrainSettings:
     if policy not in TRAINABLE:
         raise ValueError(f"policy {policy!r} is not trainable by train.py; trainable "
                          f"policies: {list(TRAINABLE)}")
-    env_options = OmegaConf.to_container(cfg.env, resolve=True) or {}
-    env = EnvConfig.from_kwargs(**{  # env options (e.g. a per-human env.human_model) win
-        "scenario": cfg.scenario.name,
-        "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
-        "human_model": cfg.human_model.name,
-        "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
-        "n_humans": cfg.n_humans, **env_options,
-        **top_level_env_options(cfg)})  # human_policy=learned human_checkpoint=PATH
+    env = EnvConfig.from_kwargs(**options_from_hydra(cfg))  # env.* options win
     sections = {}
     for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
         options = OmegaConf.to_container(cfg.get(name, {}), resolve=True) or {}
