@@ -315,6 +315,9 @@ def options_from_hydra(cfg: Any, **fields: Any) -> dict[str, Any]:
 
     from socialzoo.utils.run_dirs import top_level_env_options
 
+    section = OmegaConf.to_container(cfg.env, resolve=True) or {}
+    if not isinstance(section, dict):
+        raise ValueError(f"env must be a mapping of EnvConfig options, got {section!r}")
     return {
         "scenario": cfg.scenario.name,
         "scenario_params": OmegaConf.to_container(cfg.scenario.params, resolve=True),
@@ -322,7 +325,7 @@ def options_from_hydra(cfg: Any, **fields: Any) -> dict[str, Any]:
         "human_model_params": OmegaConf.to_container(cfg.human_model.params, resolve=True),
         "n_humans": cfg.n_humans,
         **fields,
-        **(OmegaConf.to_container(cfg.env, resolve=True) or {}),
+        **{str(key): value for key, value in section.items()},
         **top_level_env_options(cfg),
     }
 
