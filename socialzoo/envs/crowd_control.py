@@ -17,11 +17,12 @@ never load a checkpoint nor import the policies.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from socialzoo.envs.config import EnvConfig
+from socialzoo.utils.registry import Registry
 
 
 @runtime_checkable
@@ -35,17 +36,17 @@ class CrowdController(Protocol):
 
 
 #: human_policy name -> factory building the controller of an EnvConfig.
-CROWD_CONTROLLERS: dict[str, Callable[[EnvConfig], CrowdController]] = {}
+CROWD_CONTROLLERS = Registry("crowd controller", sets_name=False)
 
 
 def register_crowd_controller(name: str,
-                              factory: Callable[[EnvConfig], CrowdController]) -> None:
-    """Register the factory of ``EnvConfig(human_policy=name)``'s crowd controller."""
+                              factory: Callable[[EnvConfig], CrowdController] | None = None
+                              ) -> Any:
+    """Register the factory of ``EnvConfig(human_policy=name)``'s crowd controller: the
+    decorator ``@register_crowd_controller("x")`` or ``register_crowd_controller("x", f)``."""
     if name == "scripted":
         raise ValueError("'scripted' is the motion model itself, not a crowd controller")
-    if name in CROWD_CONTROLLERS and CROWD_CONTROLLERS[name] is not factory:
-        raise ValueError(f"crowd controller {name!r} is already registered")
-    CROWD_CONTROLLERS[name] = factory
+    return CROWD_CONTROLLERS.register(name, factory)
 
 
 def make_crowd_controller(config: EnvConfig) -> CrowdController:

@@ -9,31 +9,25 @@ networks), ``lstm_rl`` (the actor-critic) and ``learned_human`` (the learned cro
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any, TypeVar
+from typing import Any
 
 from torch import nn
 
-Builder = TypeVar("Builder", bound=Callable[..., nn.Module])
+from socialzoo.utils.registry import Registry
 
 #: kind -> builder (a network class or a function) taking the checkpoint's ``dims``.
-NETWORKS: dict[str, Callable[..., nn.Module]] = {}
+NETWORKS = Registry("network kind", sets_name=False)
 
 
-def register_network(kind: str) -> Callable[[Builder], Builder]:
-    """Decorator registering a network class (or a builder function) under ``kind``."""
-
-    def decorate(builder: Builder) -> Builder:
-        if kind in NETWORKS:
-            raise ValueError(f"network kind {kind!r} is already registered")
-        NETWORKS[kind] = builder
-        return builder
-
-    return decorate
+def register_network(kind: str, builder: Callable[..., nn.Module] | None = None) -> Any:
+    """Register a network class (or a builder function) under ``kind``: the decorator
+    ``@register_network("x")`` or ``register_network("x", builder)``."""
+    return NETWORKS.register(kind, builder)
 
 
 def build_network(spec: Mapping[str, Any]) -> nn.Module:
     """The untrained network of a checkpoint's ``network`` entry (``kind``, ``dims``)."""
     kind = spec.get("kind")
-    if kind not in NETWORKS:
+    if not isinstance(kind, str) or kind not in NETWORKS:
         raise ValueError(f"unknown network {kind!r}; known: {sorted(NETWORKS)}")
     return NETWORKS[kind](**spec.get("dims", {}))

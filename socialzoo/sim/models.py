@@ -16,28 +16,14 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from socialzoo.sim.libm import atan2
 from socialzoo.sim.obstacles import PackedObstacles
 from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState
-
-MODELS: dict[str, type[MotionModel]] = {}
-
-
-def register_model(name: str) -> Callable[[type[MotionModel]], type[MotionModel]]:
-    """Class decorator registering a :class:`MotionModel` subclass under ``name``."""
-
-    def decorate(cls: type[MotionModel]) -> type[MotionModel]:
-        if name in MODELS:
-            raise ValueError(f"motion model {name!r} is already registered")
-        cls.name = name
-        MODELS[name] = cls
-        return cls
-
-    return decorate
+from socialzoo.utils.registry import Registry
 
 
 def make_model(name: str, params: Mapping[str, object] | None = None) -> MotionModel:
@@ -145,6 +131,16 @@ class MotionModel(ABC):
             [B] smallest robot-human surface distance (m) after any substep (negative
             when overlapping; +inf without a robot or humans).
         """
+
+
+#: Registered motion models by name.
+MODELS = Registry("motion model", MotionModel)
+
+
+def register_model(name: str, cls: type[MotionModel] | None = None) -> Any:
+    """Register a :class:`MotionModel` subclass under ``name``: the decorator
+    ``@register_model("x")`` or ``register_model("x", Cls)``."""
+    return MODELS.register(name, cls)
 
 
 def advance_episodes(model: MotionModel, state: CrowdState, n_substeps: int, dt: float,
