@@ -24,14 +24,14 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import AGENT_FEATURES, ROBOT_FEATURES, SocialNavCore
 from socialzoo.envs.spaces import N_DISCRETE_ACTIONS
+from socialzoo.envs.torchrl_slots import CoreSlotsEnv
 
 
-class SocialNavBatchEnv(EnvBase):
+class SocialNavBatchEnv(CoreSlotsEnv):
     """B independent social-navigation episodes for the robot, crowd scripted."""
 
     def __init__(self, config: EnvConfig | None = None, batch_size: int = 8, seed: int = 0,
@@ -81,10 +81,6 @@ class SocialNavBatchEnv(EnvBase):
         ``"humans"``."""
         return self.core.n_obstacle_rows
 
-    def _set_seed(self, seed: int | None) -> None:
-        base = 0 if seed is None else int(seed)
-        self._pending_seeds = [base + b for b in range(self.batch_size[0])]
-
     def _observation(self, outcome: np.ndarray, min_distance: np.ndarray) -> dict:
         robot, humans = self.core.robot_observation(dtype=np.float32)
         return {
@@ -96,12 +92,7 @@ class SocialNavBatchEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         b = self.batch_size[0]
-        mask = np.ones(b, dtype=bool)
-        if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict.get("_reset").reshape(b).cpu().numpy().astype(bool)
-        for index in np.flatnonzero(mask):
-            self.core.reset(int(index), seed=self._pending_seeds[index])
-            self._pending_seeds[index] = None
+        self._reset_slots(tensordict)
         done = torch.zeros(b, 1, dtype=torch.bool)
         obs = self._observation(np.zeros(b, np.int64), np.full(b, np.inf))
         return TensorDict({**obs, "done": done, "terminated": done.clone(),

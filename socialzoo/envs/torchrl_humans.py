@@ -29,7 +29,6 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase
 
 from socialzoo.envs.config import EnvConfig
 from socialzoo.envs.core import SocialNavCore
@@ -39,9 +38,10 @@ from socialzoo.envs.goal_frame_features import (
     intent_from_action,
     observation_dim,
 )
+from socialzoo.envs.torchrl_slots import CoreSlotsEnv
 
 
-class HumanGroupEnv(EnvBase):
+class HumanGroupEnv(CoreSlotsEnv):
     """B independent crowds whose humans are the agents of the ``human`` group."""
 
     def __init__(self, config: EnvConfig, batch_size: int = 16, seed: int = 0,
@@ -84,10 +84,6 @@ class HumanGroupEnv(EnvBase):
         self._pending_seeds: list[int | None] = [None] * b
         self._set_seed(seed)
 
-    def _set_seed(self, seed: int | None) -> None:
-        base = 0 if seed is None else int(seed)
-        self._pending_seeds = [base + b for b in range(self.batch_size[0])]
-
     def _human_obs(self) -> tuple[torch.Tensor, torch.Tensor]:
         own, seen_robot, others = self.core.human_observation(dtype=np.float32)
         own_t = torch.from_numpy(own)
@@ -103,12 +99,7 @@ class HumanGroupEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         b = self.batch_size[0]
-        mask = np.ones(b, dtype=bool)
-        if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict.get("_reset").reshape(b).cpu().numpy().astype(bool)
-        for index in np.flatnonzero(mask):
-            self.core.reset(int(index), seed=self._pending_seeds[index])
-            self._pending_seeds[index] = None
+        self._reset_slots(tensordict)
         if self.robot_policy is not None:
             self.robot_policy.reset(self.config)
         _, feats = self._human_obs()
