@@ -38,7 +38,6 @@ from socialzoo.envs.crowd_control import (
 from socialzoo.envs.human_reward import first_goal_done, human_step, weights_tuple
 from socialzoo.envs.kernels import (
     agent_features,
-    closest_boundary_points,
     finish_recorded_step,
     finish_step,
     holonomic_velocity,
@@ -75,6 +74,7 @@ from socialzoo.envs.reward import (
     lookahead_min_distance,
 )
 from socialzoo.envs.robot import clip_norm, discrete_action_set, unicycle_velocity
+from socialzoo.envs.robot_obstacles import ObstacleRows, robot_obstacle_hits
 from socialzoo.metrics import EpisodeRecord
 from socialzoo.scenarios import Layout, make_scenario
 from socialzoo.sim import (
@@ -180,8 +180,7 @@ class SocialNavCore:
         # the obstacle rows of every episode [B, K, 7]: discs set at reset, the closest
         # boundary points of polygons/segments (episode -> (edges, row of each edge))
         # refreshed for the robot's position whenever an observation is made
-        self._obstacle_rows = np.zeros((b, k, AGENT_SIZE))
-        self._polylines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._obstacle_rows = ObstacleRows(b, k)
         self._obs_shapes = ((b, robot_observation_size(n, k)),
                             (b, n, human_observation_size(n)))
         self.finished_records: list[EpisodeRecord | None] = [None] * b
@@ -227,7 +226,7 @@ class SocialNavCore:
         self._has_obstacles[index] = len(self.obstacles[index]) > 0
         self._any_obstacles = bool(self._has_obstacles.any())
         if self._sees_obstacles:
-            self._set_obstacle_rows(index)
+            self._obstacle_rows.set(index, self.obstacles[index], self.config.scenario)
         s = self.state
         s.position[index] = layout.position
         s.velocity[index] = 0.0
@@ -335,7 +334,8 @@ class SocialNavCore:
             hit_obstacle = self._no_obstacle_hit
         else:
             assert start_robot is not None  # copied above where there are obstacles
-            hit_obstacle = self._robot_obstacle_collision(start_robot, robot.position)
+            hit_obstacle = robot_obstacle_hits(self.obstacles, start_robot, robot.position,
+                                               robot.radius)
         if rewarded is None:
             human_reward = self.no_human_reward
         else:
@@ -516,24 +516,6 @@ class SocialNavCore:
                    self.human_collided, *self._human_weights, self.config.robot_step, reward)
         return reward
 
-    def _robot_obstacle_collision(self, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
-        """[B] whether the robot's straight path this step touched a static obstacle
-        (None when no episode has obstacles)."""
-        if all(len(packed) == 0 for packed in self.obstacles):
-            return None
-        hit = np.zeros(self.batch_size, dtype=bool)
-        for b, packed in enumerate(self.obstacles):
-            if len(packed) == 0:
-                continue
-            r = self.robot.radius[b]
-            if packed.circles.shape[0]:
-                d = _segment_point_distance(start[b], end[b], packed.circles[:, :2])
-                hit[b] |= bool(np.any(d < packed.circles[:, 2] + r))
-            if packed.edges.shape[0]:
-                d = _segment_segment_distance(start[b], end[b], packed.edges)
-                hit[b] |= bool(np.any(d < r))
-        return hit
-
     # -- recording --------------------------------------------------------------------------
 
     def _record_step(self, reward: np.ndarray, min_dist: np.ndarray, outcome: np.ndarray,
@@ -582,39 +564,12 @@ class SocialNavCore:
 
     # -- observations -----------------------------------------------------------------------
 
-    def _set_obstacle_rows(self, index: int) -> None:
-        """Episode ``index``'s obstacle rows from its new layout: each disc's centre and
-        radius; the polygons and segments get their closest points with each observation."""
-        packed, k = self.obstacles[index], self.n_obstacle_rows
-        if len(packed) != k:
-            raise ValueError(
-                f"scenario {self.config.scenario!r} declares {k} static obstacle(s) "
-                f"(obstacle_count()) but its layout holds {len(packed)}: the robot observes "
-                "one row per obstacle, so the count must be the same in every episode "
-                "(override Scenario.obstacle_count, or set robot_sees_obstacles=False)")
-        rows = self._obstacle_rows[index]
-        rows[:] = 0.0
-        discs = packed.circles.shape[0]
-        rows[:discs, HUMAN_POSITION] = packed.circles[:, :2]
-        rows[:discs, HUMAN_RADIUS] = packed.circles[:, 2]
-        if packed.n_polylines:
-            self._polylines[index] = (packed.edges, discs + packed.edge_owner)
-        else:
-            self._polylines.pop(index, None)
-
-    def _current_obstacle_rows(self) -> np.ndarray:
-        """The obstacle rows [B, K, 7] for the robot's current position (internal buffer)."""
-        rows = self._obstacle_rows
-        for b, (edges, row) in self._polylines.items():
-            closest_boundary_points(self.robot.position[b], edges, row, rows[b])
-        return rows
-
     def obstacle_observation(self, dtype=np.float64) -> np.ndarray:
         """The K obstacle rows [B, K, 7] of the robot's observation (AGENT_FEATURES: a disc's
         centre and radius, a polygon's or segment's boundary point closest to the robot
         with radius 0; velocity, heading and omega 0), a new array; K = 0 when the robot
         does not see obstacles."""
-        return self._current_obstacle_rows().astype(dtype, copy=True)
+        return self._obstacle_rows.current(self.robot.position).astype(dtype, copy=True)
 
     def robot_observation(self, noisy: bool = True, dtype=np.float64
                           ) -> tuple[np.ndarray, np.ndarray]:
@@ -639,7 +594,7 @@ class SocialNavCore:
         agent_features(position, velocity, s.radius, s.heading, s.angular_velocity,
                        humans.reshape(b, (n + k) * AGENT_SIZE)[:, :n * AGENT_SIZE])
         if k:
-            humans[:, n:] = self._current_obstacle_rows()
+            humans[:, n:] = self._obstacle_rows.current(self.robot.position)
         return robot, humans
 
     def observations(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
@@ -657,7 +612,7 @@ class SocialNavCore:
         observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
                 self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
                 s.goal, s.radius, s.v_max, s.heading, s.angular_velocity,
-                self._current_obstacle_rows(), robot, humans)
+                self._obstacle_rows.current(self.robot.position), robot, humans)
         return robot, humans
 
     def human_observation(self, dtype=np.float64
@@ -673,36 +628,6 @@ class SocialNavCore:
                        self.robot.radius, self.robot.visible, own, seen_robot,
                        others.reshape(b, n, others.shape[2] * len(AGENT_FEATURES)))
         return own, seen_robot, others
-
-
-def _segment_point_distance(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Distance (m) of each point [K, 2] to the segment ab."""
-    return _points_segments_distance(points, a[None], b[None])
-
-
-def _points_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Element-wise distance (m) of points p [K, 2] to segments a -> b [K, 2] (broadcast)."""
-    ab = b - a
-    length2 = np.sum(ab * ab, axis=-1)
-    s = np.sum((p - a) * ab, axis=-1) / np.where(length2 > 0, length2, 1.0)
-    s = np.clip(np.where(length2 > 0, s, 0.0), 0.0, 1.0)
-    return np.linalg.norm(p - (a + s[..., None] * ab), axis=-1)
-
-
-def _segment_segment_distance(a: np.ndarray, b: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """Distance (m) between the segment ab and each edge row (cx, cy, dx, dy) of [E, 4]."""
-    c, d = edges[:, :2], edges[:, 2:]
-    dist = np.minimum.reduce([
-        _points_segments_distance(c, a, b), _points_segments_distance(d, a, b),
-        _points_segments_distance(a, c, d), _points_segments_distance(b, c, d),
-    ])
-
-    def side(p, q, r):
-        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
-                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
-
-    crosses = (side(a, b, c) * side(a, b, d) < 0) & (side(c, d, a) * side(c, d, b) < 0)
-    return np.where(crosses, 0.0, dist)
 
 
 def check_layouts(config: EnvConfig, seeds: Iterable[int], what: str = "episode") -> None:
