@@ -24,7 +24,7 @@ env: {}                # any other socialzoo.envs.EnvConfig option; it overrides
 device: cpu            # cpu | cuda | cuda:N: a learned policy's network (the simulator stays on the CPU)
 workers: 2             # worker processes
 batch_size: 1          # trials per worker stepped together, one policy call per step
-                       # (socialzoo.lockstep; 1: one at a time); not part of the setting
+                       # (socialzoo.experiments.lockstep; 1: one at a time); not part of the setting
 save_episodes: 0       # save the first N trials as GIF + trajectory figure
 progress: true
 
