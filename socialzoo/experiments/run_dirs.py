@@ -40,7 +40,7 @@ def adopt(run_dir: str | os.PathLike, dry_run: bool = False) -> RunIdentity:
     elif "trials" in config:
         from socialzoo.experiments.evaluation import adoption_identity
     elif "train" in config:
-        from socialzoo.rl.trainer import adoption_identity
+        from socialzoo.rl.settings import adoption_identity
     else:
         raise ValueError(f"{run_dir}/config.yaml is neither an evaluate nor a train config")
     with run_lock(run_dir):

@@ -15,6 +15,7 @@
   (what ``train.py`` runs).
 """
 
-from socialzoo.rl.trainer import ILSettings, RLSettings, Trainer, TrainSettings, epsilon_at
+from socialzoo.rl.settings import ILSettings, RLSettings, TrainSettings, epsilon_at
+from socialzoo.rl.trainer import Trainer
 
 __all__ = ["ILSettings", "RLSettings", "TrainSettings", "Trainer", "epsilon_at"]

@@ -40,7 +40,9 @@ from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_c
 from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
-from socialzoo.rl.trainer import RunBase, RunLog, TrainSettings, _plain, _write_csv, summarize
+from socialzoo.rl.run_base import RunBase
+from socialzoo.rl.run_log import RunLog, _write_csv, summarize
+from socialzoo.rl.settings import TrainSettings, _plain
 from socialzoo.utils.io import atomic_write_text
 
 

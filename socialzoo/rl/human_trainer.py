@@ -123,7 +123,7 @@ class HumanTrainSettings:
 
     def validate(self) -> None:
         """ValueError naming the first bad option."""
-        from socialzoo.rl.trainer import check_field_types
+        from socialzoo.rl.settings import check_field_types
 
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")

@@ -122,7 +122,7 @@ def job_state(primary: str, cfg: DictConfig, run_dir: Path) -> tuple[str, int, i
 
 def _job_identity(primary: str, cfg: DictConfig):
     if primary == "train":
-        from socialzoo.rl.trainer import settings_from_config
+        from socialzoo.rl.settings import settings_from_config
 
         return settings_from_config(cfg).identity()
     from socialzoo.experiments.evaluation import setting_from_config

@@ -1,0 +1,267 @@
+"""What a value-based or actor-critic training run is: its settings (``il``, ``train``,
+``ac`` sections, the env, the policy and network), read from a ``train.py`` config and
+checked, the identity of its run directory, and the exploration schedule."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from socialzoo.envs.config import EnvConfig, options_from_hydra
+from socialzoo.envs.identity import env_defaults, env_fields
+from socialzoo.networks.checkpoint import build_network, load_checkpoint
+from socialzoo.rl.actor_critic import ActorCriticSettings
+from socialzoo.utils.devices import resolve_device
+from socialzoo.utils.run_dirs import (
+    CONFIG_SECTIONS,
+    RunIdentity,
+    config_diff,
+    file_sha256,
+)
+
+TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
+#: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.
+ACTOR_CRITIC = ("lstm_rl",)
+
+
+@dataclass
+class ILSettings:
+    episodes: int = 3000
+    epochs: int = 50
+    lr: float = 0.01
+    momentum: float = 0.9
+    batch_size: int = 100
+    safety_space: float = 0.15
+    demonstrator: str = "crowd_model"
+    slots: int = 32
+    checkpoint: str | None = None  # warm start from this checkpoint's weights instead
+
+
+@dataclass
+class RLSettings:
+    episodes: int = 10000
+    lr: float = 0.001
+    momentum: float = 0.9
+    batch_size: int = 100
+    batches_per_episode: int = 100
+    capacity: int = 100_000
+    target_update_interval: int = 50
+    epsilon_start: float = 0.5
+    epsilon_end: float = 0.1
+    epsilon_decay: int = 4000
+    val_interval: int = 1000
+    val_episodes: int = 100
+    checkpoint_interval: int = 200
+    targets: str = "at_insert"
+    predictor: str = "model"
+    collector: str = "process"
+    policy_lag: int = 1
+    threads: int = 1
+
+
+@dataclass
+class TrainSettings:
+    """Everything a run depends on (``train.py`` builds it from the Hydra config)."""
+
+    policy: str = "sarl"
+    network: dict = field(default_factory=dict)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    seed: int = 0
+    il: ILSettings = field(default_factory=ILSettings)
+    train: RLSettings = field(default_factory=RLSettings)
+    ac: ActorCriticSettings = field(default_factory=ActorCriticSettings)
+    final_eval_episodes: int = 100
+    max_training_humans: int | None = None
+    #: Where the network, its optimizer, the replay memory and the loss live: "cpu",
+    #: "cuda" or "cuda:N" (the simulator and the collectors stay on the CPU). Not part of
+    #: the run's identity.
+    device: str = "cpu"
+
+    def validate(self) -> None:
+        """ValueError naming the first bad option (types first: a string where a number or
+        a boolean belongs, a float seed, NaN rates)."""
+        for section, obj in (("", self), ("il.", self.il), ("train.", self.train),
+                             ("ac.", self.ac)):
+            check_field_types(obj, section)
+        resolve_device(self.device)
+        if self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if self.final_eval_episodes < 0:
+            raise ValueError(f"final_eval_episodes must be >= 0, got {self.final_eval_episodes!r}")
+        for name, value in (("il.lr", self.il.lr), ("train.lr", self.train.lr)):
+            if not value > 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        for name, value in (("il.momentum", self.il.momentum),
+                            ("train.momentum", self.train.momentum)):
+            if not 0 <= value < 1:
+                raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+        if self.il.safety_space < 0:
+            raise ValueError(f"il.safety_space must be >= 0 (m), got {self.il.safety_space!r}")
+        if self.train.epsilon_decay < 1:
+            raise ValueError(f"train.epsilon_decay must be >= 1 (episodes), got "
+                             f"{self.train.epsilon_decay!r}")
+        if self.train.val_episodes < 0:
+            raise ValueError(f"train.val_episodes must be >= 0, got {self.train.val_episodes!r}")
+        if self.policy not in TRAINABLE:
+            raise ValueError(f"policy {self.policy!r} is not trainable by train.py; "
+                             f"trainable policies: {list(TRAINABLE)}")
+        if self.max_training_humans is not None and self.env.n_humans > self.max_training_humans:
+            raise ValueError(f"policy {self.policy!r} is trained with at most "
+                             f"{self.max_training_humans} human(s) (the reference trains CADRL "
+                             f"with one); got n_humans={self.env.n_humans}")
+        if self.env.n_humans < 1:
+            raise ValueError("training needs n_humans >= 1 (the value networks score "
+                             "robot-human pairs)")
+        env = self.env
+        if env.reward_mode != "lookahead" or env.action_type != "discrete" \
+                or env.robot_kinematics != "holonomic":
+            raise ValueError("the training env is the reference's: reward_mode='lookahead', "
+                             "action_type='discrete', robot_kinematics='holonomic'; got "
+                             f"{env.reward_mode!r}, {env.action_type!r}, {env.robot_kinematics!r}")
+        t = self.train
+        checks = {
+            "train.targets": (t.targets, ("at_insert", "at_sample")),
+            "train.predictor": (t.predictor, ("model", "constant_velocity")),
+            "train.collector": (t.collector, ("process", "inline")),
+            "train.policy_lag": (t.policy_lag, (0, 1)),
+            "il.demonstrator": (self.il.demonstrator, ("crowd_model", "orca")),
+        }
+        for name, (value, options) in checks.items():
+            if value not in options:
+                raise ValueError(f"{name} must be one of {options}, got {value!r}")
+        if t.collector == "inline" and t.policy_lag:
+            raise ValueError("train.policy_lag=1 needs train.collector=process")
+        for name in ("episodes", "batch_size", "batches_per_episode", "capacity",
+                     "target_update_interval", "val_interval", "checkpoint_interval",
+                     "threads"):
+            if getattr(t, name) < (0 if name == "episodes" else 1):
+                raise ValueError(f"train.{name} must be >= 1, got {getattr(t, name)!r}")
+        if self.il.episodes < 0 or self.il.epochs < 0 or self.il.batch_size < 1:
+            raise ValueError("il.episodes and il.epochs must be >= 0, il.batch_size >= 1")
+        if not 0 <= t.epsilon_end <= 1 or not 0 <= t.epsilon_start <= 1:
+            raise ValueError("epsilon_start and epsilon_end must be in [0, 1]")
+        if self.policy in ACTOR_CRITIC:
+            self.ac.validate()
+        build_network(self.network_spec())
+
+    def network_spec(self) -> dict:
+        return {"kind": self.policy, "dims": dict(self.network)}
+
+    def identity(self) -> RunIdentity:
+        """What a run directory of these settings holds (:mod:`socialzoo.utils.run_dirs`):
+        policy, network, seed, every env field and the schedule (the imitation warm
+        start by its content hash); not the lockstep batch sizes, threads or device. The RL
+        episodes and the final evaluation's size are its extent (a longer schedule
+        continues the same run; the final evaluation is redone by every session)."""
+        il = dataclasses.asdict(self.il)
+        del il["slots"]
+        if il["checkpoint"] is not None:
+            il["checkpoint"] = "sha256:" + file_sha256(il["checkpoint"])
+        train = dataclasses.asdict(self.train)
+        del train["episodes"], train["threads"]
+        fields = {"policy": self.policy, "network": self.network_spec(), "seed": self.seed,
+                  "max_training_humans": self.max_training_humans,
+                  **{f"il.{k}": v for k, v in il.items()},
+                  **{f"train.{k}": v for k, v in train.items()},
+                  **env_fields(self.env)}
+        if self.policy in ACTOR_CRITIC:
+            ac = dataclasses.asdict(self.ac)
+            del ac["slots"]
+            fields.update({f"ac.{k}": v for k, v in ac.items()})
+        return RunIdentity("train", fields, {"episodes": self.train.episodes,
+                                             "final_eval_episodes": self.final_eval_episodes},
+                           env_defaults())
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["env"] = _plain(dataclasses.asdict(self.env))
+        return _plain(d)
+
+
+def settings_from_config(cfg: Any) -> TrainSettings:
+    """TrainSettings of a resolved ``train.py`` config; ValueError naming a bad option."""
+    from omegaconf import OmegaConf
+
+    policy = cfg.policy.name
+    if policy not in TRAINABLE:
+        raise ValueError(f"policy {policy!r} is not trainable by train.py; trainable "
+                         f"policies: {list(TRAINABLE)}")
+    env = EnvConfig.from_kwargs(**options_from_hydra(cfg))  # env.* options win
+    sections = {}
+    for name, cls in (("il", ILSettings), ("train", RLSettings), ("ac", ActorCriticSettings)):
+        options = OmegaConf.to_container(cfg.get(name, {}), resolve=True) or {}
+        known = {f for f in cls.__dataclass_fields__}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown {name} option(s) {unknown}; valid: {sorted(known)}")
+        sections[name] = cls(**options)
+    return TrainSettings(policy=policy,
+                         network=OmegaConf.to_container(cfg.policy.network, resolve=True),
+                         env=env, seed=cfg.seed, il=sections["il"],
+                         train=sections["train"], ac=sections["ac"],
+                         final_eval_episodes=cfg.final_eval_episodes,
+                         max_training_humans=cfg.policy.get("max_training_humans"),
+                         device=cfg.get("device", "cpu"))
+
+
+def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIdentity, list]:
+    """(identity, problems) of a train directory written before identity records, from
+    its ``config.yaml`` (``python -m socialzoo.run_identity adopt``): its ``last.pt`` must
+    hold the same config."""
+    from omegaconf import OmegaConf
+
+    settings = settings_from_config(OmegaConf.create(dict(config)))
+    settings.validate()
+    problems = []
+    last = Path(run_dir) / "checkpoints" / "last.pt"
+    if last.exists():
+        saved = load_checkpoint(last).get("config")
+        sections, ignore, _ = CONFIG_SECTIONS["train"]
+        if saved is not None:
+            problems += [f"last.pt {d}" for d in config_diff(saved, config, sections, ignore)]
+    return settings.identity(), problems
+
+
+def check_field_types(obj: Any, section: str = "") -> None:
+    """ValueError naming a dataclass field whose value is not of its annotated type: int
+    (not bool, not 1.5), float (a finite real number), bool (true / false only), str, or
+    those ``| None``."""
+    from socialzoo.envs.config import strict_bool
+
+    for f in dataclasses.fields(obj):
+        kinds = str(f.type).replace(" ", "").split("|")
+        value = getattr(obj, f.name)
+        name = f"{section}{f.name}"
+        if value is None and "None" in kinds:
+            continue
+        if kinds[0] == "bool":
+            setattr(obj, f.name, strict_bool(name, value))
+        elif kinds[0] == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an integer, got {value!r}")
+        elif kinds[0] == "float":
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        elif kinds[0] == "str":
+            if not isinstance(value, str):
+                raise ValueError(f"{name} must be a string, got {value!r}")
+
+
+def epsilon_at(episode: int, start: float = 0.5, end: float = 0.1, decay: int = 4000) -> float:
+    """The reference's ε: linear from ``start`` to ``end`` over ``decay`` episodes."""
+    if decay <= 0 or episode >= decay:
+        return float(end)
+    return float(start + (end - start) / decay * episode)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
