@@ -66,6 +66,22 @@ def test_loss_module_forward_is_the_mse():
         ValueLoss(net, GAMMA_BAR, targets="later")
 
 
+def test_loss_keys_are_settable_the_torchrl_way():
+    torch.manual_seed(2)
+    net = CADRLValueNet()
+    loss = ValueLoss(net, GAMMA_BAR, targets="at_sample")
+    loss.set_keys(state=("robot", "joint"), next_state="s_next", reward="r", terminal="done")
+    td = TensorDict({("robot", "joint"): torch.randn(4, 1, 13), "s_next": torch.randn(4, 1, 13),
+                     "r": torch.randn(4, 1), "done": torch.tensor([[True], [False]] * 2)}, [4])
+    target = td["r"] + GAMMA_BAR * (~td["done"]).float() * net(td["s_next"]).detach()
+    manual = ((net(td["robot", "joint"]) - target) ** 2).mean()
+    assert torch.allclose(loss(td)["loss_value"], manual)
+    with pytest.raises(ValueError, match="not an accepted tensordict key"):
+        loss.set_keys(action="a")
+    loss.set_keys(state=None)  # back to the default
+    assert loss.tensor_keys.state == "state"
+
+
 def test_memory_ring_sampling_and_checkpoint():
     memory = ValueMemory(capacity=5, generator=torch.Generator().manual_seed(3))
     for start in (0, 4):

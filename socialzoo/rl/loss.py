@@ -16,11 +16,12 @@ The target network is a copy of the value network refreshed by :meth:`update_tar
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 import torch.nn.functional as F
-from tensordict import TensorDict, TensorDictBase
+from tensordict import NestedKey, TensorDict, TensorDictBase
 from torch import nn
 from torchrl.objectives import LossModule
 
@@ -31,10 +32,23 @@ from socialzoo.rl.memory import TARGET_MODES
 class ValueLoss(LossModule):
     """MSE value loss of a state-value network with a hard-updated target network.
 
-    Input keys: ``"state"`` [..., N, 13] and ``"value"`` [..., 1] (at_insert) or
-    ``"reward"`` [..., 1], ``"next_state"`` [..., N, 13], ``"terminal"`` [..., 1]
-    (at_sample). Output: ``"loss_value"``.
+    Input keys (torchrl's settable keys, :meth:`set_keys`): ``state`` [..., N, 13] and
+    ``value`` [..., 1] (at_insert) or ``reward`` [..., 1], ``next_state`` [..., N, 13],
+    ``terminal`` [..., 1] (at_sample). Output: ``"loss_value"``.
     """
+
+    @dataclass
+    class _AcceptedKeys:
+        """The input entries :meth:`forward` reads (``loss.set_keys(state=...)``)."""
+
+        state: NestedKey = "state"
+        value: NestedKey = "value"
+        reward: NestedKey = "reward"
+        next_state: NestedKey = "next_state"
+        terminal: NestedKey = "terminal"
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
 
     def __init__(self, value_network: nn.Module, discount: float,
                  targets: str = "at_insert") -> None:
@@ -95,10 +109,12 @@ class ValueLoss(LossModule):
         return loss.detach()
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        keys = self.tensor_keys
         if self.targets == "at_insert":
-            target = tensordict.get("value")
+            target = tensordict.get(keys.value)
         else:
-            target = self.batch_targets(tensordict.get("reward"), tensordict.get("next_state"),
-                                        tensordict.get("terminal"))
-        loss = self.value_loss(tensordict.get("state"), target)
+            target = self.batch_targets(tensordict.get(keys.reward),
+                                        tensordict.get(keys.next_state),
+                                        tensordict.get(keys.terminal))
+        loss = self.value_loss(tensordict.get(keys.state), target)
         return TensorDict({"loss_value": loss}, batch_size=[])
