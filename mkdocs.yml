@@ -16,6 +16,7 @@ exclude_docs: |
   reproduction/**/*.csv
   reproduction/**/*.json
   realism/results/
+  obstacles/
 not_in_nav: |
   reproduction/
 markdown_extensions:
