@@ -1,12 +1,13 @@
-"""What a value-based or actor-critic training run is: its settings (``il``, ``train``,
-``ac`` sections, the env, the policy and network), read from a ``train.py`` config and
-checked, the identity of its run directory, and the exploration schedule."""
+"""What a training run is, for every trainer: the robot trainers' settings (``il``,
+``train``, ``ac`` sections, the env, the policy and network) read from a ``train.py``
+config, the learned crowd's (``mappo``), their checks, the identity of their run
+directories, and the exploration schedule."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from socialzoo.envs.config import EnvConfig, options_from_hydra
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint
 from socialzoo.rl.actor_critic import ActorCriticSettings
+from socialzoo.rl.mappo import CRITICS
 from socialzoo.utils.devices import resolve_device
 from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
@@ -265,3 +267,101 @@ def _plain(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_plain(v) for v in value]
     return value
+
+
+@dataclass
+class HumanTrainSettings:
+    """A learned-crowd training run (the ``mappo`` section of the train config).
+
+    Attributes:
+        env: the training env (``robot=False`` for a crowd alone); its ``human_reward``
+            is what the humans learn.
+        seed: slot b of the training envs starts with seed + b; evaluation uses
+            seed + 1_000_000 + k.
+        n_envs: crowds stepped together.  steps_per_batch: steps of each per iteration.
+        iterations: PPO iterations.  epochs: passes over each batch.
+        minibatch_size: env steps per minibatch (each with all its humans).
+        lr: Adam learning rate.  gamma: discount per step (0.25 s).  gae_lambda: GAE λ.
+        clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: PPO's.
+        critic: "mappo" (centralised) or "ippo" (decentralised).
+        hidden: MLP widths of actor and critic.  n_neighbors: neighbour slots per human.
+        robot_policy: robot policy name (``socialzoo.policies.make_policy``) when
+            ``env.robot``; robot_policy_params: its options.
+        checkpoint_interval: iterations between ``last.pt`` writes.
+        eval_episodes: greedy episodes of ``best.pt`` in the final evaluation.
+        threads: torch threads.
+        device: where actor, critic, Adam, the loss and the collected batches live ("cpu",
+            "cuda", "cuda:N"); the crowds step on the CPU, and the final evaluation (the
+            deterministic actor beside the simulator) runs there too.
+    """
+
+    env: EnvConfig
+    seed: int = 0
+    n_envs: int = 16
+    steps_per_batch: int = 64
+    iterations: int = 300
+    epochs: int = 4
+    minibatch_size: int = 256
+    lr: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 1e-3
+    critic_coeff: float = 1.0
+    max_grad_norm: float = 1.0
+    critic: str = "mappo"
+    hidden: Sequence[int] = (128, 128)
+    n_neighbors: int = 4
+    robot_policy: str | None = None
+    robot_policy_params: Mapping[str, Any] = field(default_factory=dict)
+    checkpoint_interval: int = 10
+    eval_episodes: int = 100
+    threads: int = 1
+    device: str = "cpu"
+
+    def identity(self) -> RunIdentity:
+        """What a run directory of these settings holds (:mod:`socialzoo.utils.run_dirs`):
+        every env field and every option but the torch threads and the device; the
+        iterations and the final evaluation's size are its extent."""
+        fields = {k: v for k, v in dataclasses.asdict(self).items()
+                  if k not in ("env", "iterations", "eval_episodes", "threads", "device")}
+        fields = {f"mappo.{k}" if k != "seed" else k: v for k, v in fields.items()}
+        return RunIdentity("learned_humans", {**fields, **env_fields(self.env)},
+                           {"iterations": self.iterations,
+                            "eval_episodes": self.eval_episodes}, env_defaults())
+
+    def validate(self) -> None:
+        """ValueError naming the first bad option."""
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        check_field_types(self, "mappo.")
+        resolve_device(self.device)
+        if isinstance(self.hidden, str) or not isinstance(self.hidden, Sequence) \
+                or not self.hidden or any(isinstance(h, bool) or not isinstance(h, int)
+                                          or h < 1 for h in self.hidden):
+            raise ValueError(f"mappo.hidden must be a list of layer widths (integers >= 1), "
+                             f"got {self.hidden!r}")
+        for name in ("n_envs", "steps_per_batch", "iterations", "epochs", "minibatch_size",
+                     "n_neighbors", "checkpoint_interval", "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"mappo.{name} must be an integer >= 1, got {value!r}")
+        if isinstance(self.eval_episodes, bool) or not isinstance(self.eval_episodes, int) \
+                or self.eval_episodes < 0:
+            raise ValueError(f"mappo.eval_episodes must be an integer >= 0, got "
+                             f"{self.eval_episodes!r}")
+        for name in ("lr", "clip_epsilon", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"mappo.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ValueError(f"mappo.{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if self.critic not in CRITICS:
+            raise ValueError(f"mappo.critic must be one of {CRITICS}, got {self.critic!r}")
+        if self.env.n_humans < 1:
+            raise ValueError(f"learned humans need n_humans >= 1, got {self.env.n_humans}")
+        if self.env.robot and not self.robot_policy:
+            raise ValueError("env.robot is true: set mappo.robot_policy (e.g. orca, ssp) or "
+                             "env.robot=false")
+        if not self.env.robot and self.robot_policy:
+            raise ValueError(f"mappo.robot_policy={self.robot_policy!r} but env.robot is false")
