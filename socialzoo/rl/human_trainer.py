@@ -41,6 +41,7 @@ from socialzoo.networks.crowd_actor import (
     save_human_checkpoint,
 )
 from socialzoo.rl.mappo import advantages, build_actor, build_critic, build_loss
+from socialzoo.rl.run_base import TrainingRun
 from socialzoo.rl.settings import HumanTrainSettings  # noqa: F401  (re-exported: its earlier home)
 from socialzoo.utils.devices import cpu_copy, resolve_device
 from socialzoo.utils.io import atomic_write_text
@@ -49,9 +50,6 @@ from socialzoo.utils.run_dirs import (
     RunIdentity,
     RunMismatch,
     config_diff,
-    load_config,
-    open_training_run,
-    run_lock,
     summary_stamp,
 )
 
@@ -69,7 +67,7 @@ def _robot_policy(s: HumanTrainSettings):
     return policy
 
 
-class HumanTrainer:
+class HumanTrainer(TrainingRun):
     """One learned-crowd training run (see the module docstring)."""
 
     def __init__(self, settings: HumanTrainSettings, run_dir: str | Path,
@@ -167,36 +165,13 @@ class HumanTrainer:
     # -- training ---------------------------------------------------------------------------
 
     #: Files that mean a run directory holds a learned-crowd run.
+    KIND = "learned_humans"
+    LABEL = "a learned-crowd run"
     RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "iterations.csv",
                     "summary.json")
 
-    def run(self, resume: bool = False, config_yaml: str | None = None) -> dict[str, Any]:
-        """Train (continuing from ``last.pt`` with ``resume``), evaluate, write the summary.
-
-        Holds the run directory's lock; starts only in a directory without results and
-        resumes only a run of the same identity (:mod:`socialzoo.utils.run_dirs`), then
-        writes ``config_yaml`` to ``config.yaml``."""
-        from socialzoo.envs.config import strict_bool
-
-        resume = strict_bool("resume", resume)
-        with run_lock(self.run_dir):
-            open_training_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
-                              "a learned-crowd run", resume, self._legacy_problems,
-                              config_yaml)
-            return self._run_locked(resume)
-
-    def _legacy_problems(self) -> list[str]:
-        """Why a directory without identity.json is not this run: its config.yaml (or, in
-        a directory without one, its last.pt's identity) differs."""
-        sections, ignore, _ = CONFIG_SECTIONS["learned_humans"]
-        stored = load_config(self.run_dir)
-        if stored is not None:
-            return config_diff(stored, self.config, sections, ignore)
-        last = self.run_dir / "checkpoints" / "last.pt"
-        identity = load_human_checkpoint(last).get("identity") if last.is_file() else None
-        if identity is None:
-            return ["config.yaml is missing"]
-        return RunIdentity("learned_humans", identity["fields"]).diff(self.s.identity())
+    def _load_last(self, path: Path) -> dict:
+        return load_human_checkpoint(path)
 
     def _run_locked(self, resume: bool) -> dict[str, Any]:
         s = self.s

@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,19 +32,26 @@ from socialzoo.utils.run_dirs import (
 )
 
 
-class RunBase(abc.ABC):
-    """What every training run shares: the run directory, resuming, the final summary.
+class TrainingRun(abc.ABC):
+    """What every trainer's run shares (the robot trainers and the learned crowd's): the
+    run directory's lock, opening it (an empty directory, or a resume of the same
+    identity, :func:`socialzoo.utils.run_dirs.open_training_run`), and telling a directory
+    written before identity records apart by its config.
 
-    Subclasses set ``s`` (:class:`TrainSettings`), ``run_dir``, ``ckpt_dir``, ``config``,
-    ``timings``, ``episode``, ``best_return`` and ``best_episode``, and implement
-    ``_restore(data)`` and ``_train(resumed) -> final evaluation``.
+    Subclasses set ``s`` (settings with ``identity()``), ``run_dir``, ``config`` and the
+    class attributes below, and implement :meth:`_load_last` and :meth:`_run_locked`.
     """
 
-    s: TrainSettings
+    #: The run-identity kind (``socialzoo.utils.run_dirs.CONFIG_SECTIONS``).
+    KIND: str = "train"
+    #: What the run is called in refusals ("... holds a training run").
+    LABEL: str = "a training run"
+    #: Files that mean a run directory holds such a run.
+    RESULT_FILES: tuple[str, ...] = ()
 
-    #: Files that mean a run directory holds a training run.
-    RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "episodes.csv",
-                    "summary.json")
+    s: Any
+    run_dir: Path
+    config: dict
 
     def run(self, resume: bool = False, config_yaml: str | None = None) -> dict:
         """Train (or continue with ``resume``); returns the final summary.
@@ -52,23 +60,62 @@ class RunBase(abc.ABC):
         that holds no results, and resumes only a run of the same identity
         (:mod:`socialzoo.utils.run_dirs`); ``config_yaml`` (``train.py``'s resolved config)
         is written to ``config.yaml`` once that is checked.
-
-        The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
-        torch with ``train.threads``: a numba thread pool beside the optimizer competes
-        for the same cores, and starting it resets the OpenMP thread count torch uses.
         """
         from socialzoo.envs.config import strict_bool
 
         resume = strict_bool("resume", resume)
-        self._check_crowds()
+        self._before_run()
         with run_lock(self.run_dir):
-            self._open(resume, config_yaml)
+            open_training_run(self.run_dir, self.s.identity(), self.RESULT_FILES, self.LABEL,
+                              resume, self._legacy_problems, config_yaml)
             return self._run_locked(resume)
+
+    def _before_run(self) -> None:  # noqa: B027  (a hook: nothing to check by default)
+        """Checks made before the directory is touched (none by default)."""
+
+    def _legacy_problems(self) -> list[str]:
+        """Why a run directory without identity record is not this run: its config.yaml
+        (or, without one, its last.pt's identity) differs from this run's, field by field."""
+        sections, ignore, _ = CONFIG_SECTIONS[self.KIND]
+        stored = load_config(self.run_dir)
+        if stored is not None:
+            return config_diff(stored, self.config, sections, ignore)
+        last = self.run_dir / "checkpoints" / "last.pt"
+        identity = self._load_last(last).get("identity") if last.is_file() else None
+        if identity is None:
+            return ["config.yaml is missing"]
+        return RunIdentity(self.KIND, identity["fields"]).diff(self.s.identity())
+
+    @abc.abstractmethod
+    def _load_last(self, path: Path) -> dict:
+        """A checkpoint of this kind of run, checked."""
+
+    @abc.abstractmethod
+    def _run_locked(self, resume: bool) -> dict:
+        """The run itself, under the directory's lock; returns the summary."""
+
+
+class RunBase(TrainingRun):
+    """What the robot trainers share besides: resuming from ``last.pt``, the final summary.
+
+    Subclasses set ``s`` (:class:`TrainSettings`), ``run_dir``, ``ckpt_dir``, ``config``,
+    ``timings``, ``episode``, ``best_return`` and ``best_episode``, and implement
+    ``_restore(data)`` and ``_train(resumed) -> final evaluation``.
+
+    The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
+    torch with ``train.threads``: a numba thread pool beside the optimizer competes for the
+    same cores, and starting it resets the OpenMP thread count torch uses.
+    """
+
+    s: TrainSettings
+
+    RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "episodes.csv",
+                    "summary.json")
 
     #: Episodes of each phase whose crowds are placed before a run starts.
     CROWD_PROBES = 16
 
-    def _check_crowds(self) -> None:
+    def _before_run(self) -> None:
         """ValueError before any work when the training crowd does not fit (the first
         episodes of each phase are placed as their resets would)."""
         from socialzoo.envs.core import check_layouts
@@ -79,22 +126,8 @@ class RunBase(abc.ABC):
             check_layouts(s.env, (episode_seed(s.seed, phase, k) for k in range(min(n, count))),
                           f"{phase} episode")
 
-    def _open(self, resume: bool, config_yaml: str | None) -> None:
-        open_training_run(self.run_dir, self.s.identity(), self.RESULT_FILES,
-                          "a training run", resume, self._legacy_problems, config_yaml)
-
-    def _legacy_problems(self) -> list[str]:
-        """Why a run directory without identity record is not this run: its config.yaml
-        (and its last.pt's config) differ from this run's config, field by field."""
-        sections, ignore, _ = CONFIG_SECTIONS["train"]
-        stored = load_config(self.run_dir)
-        if stored is not None:
-            return config_diff(stored, self.config, sections, ignore)
-        last = self.ckpt_dir / "last.pt"
-        identity = load_checkpoint(last).get("identity") if last.is_file() else None
-        if identity is None:
-            return ["config.yaml is missing"]
-        return RunIdentity("train", identity["fields"]).diff(self.s.identity())
+    def _load_last(self, path: Path) -> dict:
+        return load_checkpoint(path)
 
     def _run_locked(self, resume: bool) -> dict:
         from socialzoo.sim import set_sim_threads, substep
