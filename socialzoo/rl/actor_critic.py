@@ -77,42 +77,11 @@ from socialzoo.envs.reward import NONE, OUTCOME_NAMES
 from socialzoo.networks.lstm_rl import LSTMRLActorCritic, padded_joint_state
 from socialzoo.policies.learned_ac import nearest_action, world_velocity
 from socialzoo.rl.episodes import PHASES, EpisodeData, discounted_returns, episode_seed
+from socialzoo.rl.settings import ActorCriticSettings  # noqa: F401  (its earlier home)
 
 LOG_PROB_KEY = "sample_log_prob"
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "clip_fraction",
              "kl_approx")
-
-
-@dataclass
-class ActorCriticSettings:
-    """PPO / GAE hyperparameters (see the module docstring)."""
-
-    episodes_per_batch: int = 16
-    slots: int = 16               # episodes stepped together while collecting
-    epochs: int = 4
-    minibatch_size: int = 256
-    lr: float = 3e-4
-    gae_lambda: float = 0.95
-    clip_epsilon: float = 0.2
-    entropy_coeff: float = 0.01
-    critic_coeff: float = 0.5
-    max_grad_norm: float = 0.5
-    normalize_advantage: bool = True
-
-    def validate(self) -> None:
-        for name in ("episodes_per_batch", "slots", "epochs", "minibatch_size"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"actor-critic {name} must be an integer >= 1, got {value!r}")
-        if not self.lr > 0:
-            raise ValueError(f"actor-critic lr must be > 0, got {self.lr!r}")
-        if not 0.0 <= self.gae_lambda <= 1.0:
-            raise ValueError(f"gae_lambda must be in [0, 1], got {self.gae_lambda!r}")
-        if not 0.0 < self.clip_epsilon < 1.0:
-            raise ValueError(f"clip_epsilon must be in (0, 1), got {self.clip_epsilon!r}")
-        for name in ("entropy_coeff", "critic_coeff", "max_grad_norm"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"actor-critic {name} must be >= 0, got {getattr(self, name)!r}")
 
 
 def sampling_rng(seed: int, phase: str, index: int) -> np.random.Generator:

@@ -10,12 +10,11 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from socialzoo.envs.config import EnvConfig, options_from_hydra
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint
-from socialzoo.rl.actor_critic import ActorCriticSettings
 from socialzoo.rl.mappo import CRITICS
 from socialzoo.utils.devices import resolve_device
 from socialzoo.utils.run_dirs import (
@@ -28,6 +27,63 @@ from socialzoo.utils.run_dirs import (
 TRAINABLE = ("cadrl", "sarl", "lstm_rl_value", "lstm_rl")
 #: Trained by the actor-critic learner (:mod:`socialzoo.rl.ac_trainer`), not the look-ahead.
 ACTOR_CRITIC = ("lstm_rl",)
+
+
+@dataclass
+class PPOSettings:
+    """PPO / GAE hyperparameters, shared by the robot's actor-critic (``ac``) and the
+    learned crowd (``mappo``): passes over each batch, minibatch size, Adam learning rate,
+    GAE λ, the clip range, the entropy and critic coefficients, the gradient-norm clip."""
+
+    #: The config section named in errors ("ac.", "mappo.").
+    SECTION: ClassVar[str] = ""
+
+    epochs: int = 4
+    minibatch_size: int = 256
+    lr: float = 3e-4
+    gae_lambda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.01
+    critic_coeff: float = 0.5
+    max_grad_norm: float = 0.5
+
+    def validate_ppo(self) -> None:
+        """ValueError naming the first bad PPO option."""
+        section = self.SECTION
+        for name in ("epochs", "minibatch_size"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{section}{name} must be an integer >= 1, got {value!r}")
+        for name in ("lr", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{section}{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.gae_lambda <= 1.0:
+            raise ValueError(f"{section}gae_lambda must be in [0, 1], got {self.gae_lambda!r}")
+        if not 0.0 < self.clip_epsilon < 1.0:
+            raise ValueError(f"{section}clip_epsilon must be in (0, 1), got "
+                             f"{self.clip_epsilon!r}")
+        for name in ("entropy_coeff", "critic_coeff"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{section}{name} must be >= 0, got {getattr(self, name)!r}")
+
+
+@dataclass
+class ActorCriticSettings(PPOSettings):
+    """The robot's actor-critic LSTM-RL (``ac``): PPO's settings, the episodes per batch,
+    how many of them are stepped together, advantage normalisation."""
+
+    SECTION: ClassVar[str] = "ac."
+
+    episodes_per_batch: int = 16
+    slots: int = 16               # episodes stepped together while collecting
+    normalize_advantage: bool = True
+
+    def validate(self) -> None:
+        for name in ("episodes_per_batch", "slots"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"ac.{name} must be an integer >= 1, got {value!r}")
+        self.validate_ppo()
 
 
 @dataclass
@@ -269,8 +325,8 @@ def _plain(value: Any) -> Any:
     return value
 
 
-@dataclass
-class HumanTrainSettings:
+@dataclass(kw_only=True)
+class HumanTrainSettings(PPOSettings):
     """A learned-crowd training run (the ``mappo`` section of the train config).
 
     Attributes:
@@ -295,17 +351,14 @@ class HumanTrainSettings:
             deterministic actor beside the simulator) runs there too.
     """
 
+    SECTION: ClassVar[str] = "mappo."
+
     env: EnvConfig
     seed: int = 0
     n_envs: int = 16
     steps_per_batch: int = 64
     iterations: int = 300
-    epochs: int = 4
-    minibatch_size: int = 256
-    lr: float = 3e-4
     gamma: float = 0.99
-    gae_lambda: float = 0.95
-    clip_epsilon: float = 0.2
     entropy_coeff: float = 1e-3
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
@@ -341,8 +394,8 @@ class HumanTrainSettings:
                                           or h < 1 for h in self.hidden):
             raise ValueError(f"mappo.hidden must be a list of layer widths (integers >= 1), "
                              f"got {self.hidden!r}")
-        for name in ("n_envs", "steps_per_batch", "iterations", "epochs", "minibatch_size",
-                     "n_neighbors", "checkpoint_interval", "threads"):
+        for name in ("n_envs", "steps_per_batch", "iterations", "n_neighbors",
+                     "checkpoint_interval", "threads"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"mappo.{name} must be an integer >= 1, got {value!r}")
@@ -350,12 +403,9 @@ class HumanTrainSettings:
                 or self.eval_episodes < 0:
             raise ValueError(f"mappo.eval_episodes must be an integer >= 0, got "
                              f"{self.eval_episodes!r}")
-        for name in ("lr", "clip_epsilon", "max_grad_norm"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"mappo.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("gamma", "gae_lambda"):
-            if not 0 < getattr(self, name) <= 1:
-                raise ValueError(f"mappo.{name} must be in (0, 1], got {getattr(self, name)!r}")
+        self.validate_ppo()
+        if not 0 < self.gamma <= 1:
+            raise ValueError(f"mappo.gamma must be in (0, 1], got {self.gamma!r}")
         if self.critic not in CRITICS:
             raise ValueError(f"mappo.critic must be one of {CRITICS}, got {self.critic!r}")
         if self.env.n_humans < 1:
