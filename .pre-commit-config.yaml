@@ -4,6 +4,8 @@ repos:
     rev: v0.17.8
     hooks:
       - id: ruff
+      - id: ruff-format
+        files: ^socialzoo/(sim|envs|networks)/
   - repo: local
     hooks:
       - id: import-layers

@@ -30,12 +30,12 @@ HUMAN_POLICIES = ("scripted", "learned")
 #: the env's long-standing reward of an externally driven human (its progress, -0.25 per
 #: overlap); ``HUMAN_REWARD_LEARNED`` is the full reward the learned-humans experiment uses.
 HUMAN_REWARD_DEFAULTS: dict[str, float] = {
-    "progress": 1.0,          # per m of progress toward the current goal
-    "arrival": 0.0,           # once, on first reaching the first goal
-    "collision": -0.25,       # per step ending in an overlap with a human or the seen robot
-    "discomfort": 0.0,        # times (discomfort_dist - d) * robot_step when 0 <= d < d_s
-    "discomfort_dist": 0.2,   # m, personal space (surface distance)
-    "effort": 0.0,            # times |v(t + robot_step) - v(t)| (m/s), the step's velocity change
+    "progress": 1.0,  # per m of progress toward the current goal
+    "arrival": 0.0,  # once, on first reaching the first goal
+    "collision": -0.25,  # per step ending in an overlap with a human or the seen robot
+    "discomfort": 0.0,  # times (discomfort_dist - d) * robot_step when 0 <= d < d_s
+    "discomfort_dist": 0.2,  # m, personal space (surface distance)
+    "effort": 0.0,  # times |v(t + robot_step) - v(t)| (m/s), the step's velocity change
 }
 
 
@@ -46,8 +46,12 @@ class UnknownOptionError(TypeError, ValueError):
 
 
 HUMAN_REWARD_LEARNED: dict[str, float] = {
-    "progress": 1.0, "arrival": 1.0, "collision": -0.25, "discomfort": -0.5,
-    "discomfort_dist": 0.2, "effort": -0.01,
+    "progress": 1.0,
+    "arrival": 1.0,
+    "collision": -0.25,
+    "discomfort": -0.5,
+    "discomfort_dist": 0.2,
+    "effort": -0.01,
 }
 
 
@@ -174,8 +178,9 @@ class EnvConfig:
         object.__setattr__(self, "human_reward", _human_reward(self.human_reward))
         for option in dataclasses.fields(self):  # every boolean option: true / false only
             if option.type in ("bool", bool):
-                object.__setattr__(self, option.name,
-                                   strict_bool(option.name, getattr(self, option.name)))
+                object.__setattr__(
+                    self, option.name, strict_bool(option.name, getattr(self, option.name))
+                )
         if not self.robot:
             object.__setattr__(self, "robot_visible", False)
         n = self.n_humans
@@ -189,16 +194,25 @@ class EnvConfig:
         if self.max_cycles is not None:
             cycles = self.max_cycles
             if isinstance(cycles, bool) or not isinstance(cycles, numbers.Integral) or cycles < 1:
-                raise ValueError(f"max_cycles must be an integer >= 1 (robot steps), got "
-                                 f"{cycles!r}")
+                raise ValueError(
+                    f"max_cycles must be an integer >= 1 (robot steps), got {cycles!r}"
+                )
             _positive("robot_step", self.robot_step)
             limit = int(cycles) * float(self.robot_step)
             if self.time_limit not in (50.0, limit):
-                raise ValueError(f"max_cycles={cycles} (time_limit {limit} s) contradicts "
-                                 f"time_limit={self.time_limit!r}; give one of them")
+                raise ValueError(
+                    f"max_cycles={cycles} (time_limit {limit} s) contradicts "
+                    f"time_limit={self.time_limit!r}; give one of them"
+                )
             object.__setattr__(self, "time_limit", limit)
-        for name in ("robot_step", "human_dt", "time_limit", "robot_radius", "robot_v_max",
-                     "robot_omega_max"):
+        for name in (
+            "robot_step",
+            "human_dt",
+            "time_limit",
+            "robot_radius",
+            "robot_v_max",
+            "robot_omega_max",
+        ):
             _positive(name, getattr(self, name))
         for name in ("discomfort_dist", "discomfort_factor", "noise"):
             value = getattr(self, name)
@@ -216,28 +230,38 @@ class EnvConfig:
         _choice("observation_frame", self.observation_frame, OBSERVATION_FRAMES)
         _choice("render_mode", self.render_mode, RENDER_MODES)
         if self.action_type == "discrete" and self.robot_kinematics != "holonomic":
-            raise ValueError("action_type='discrete' is the reference's holonomic action set; "
-                             "use robot_kinematics='holonomic'")
+            raise ValueError(
+                "action_type='discrete' is the reference's holonomic action set; "
+                "use robot_kinematics='holonomic'"
+            )
         names = set(self.human_names)
         for option in ("external_humans", "learned_humans"):
             unknown = [h for h in getattr(self, option) if h not in names]
             if unknown:
-                raise ValueError(f"{option} {unknown} are not agents of this env "
-                                 f"(humans are human_0 .. human_{self.n_humans - 1})")
+                raise ValueError(
+                    f"{option} {unknown} are not agents of this env "
+                    f"(humans are human_0 .. human_{self.n_humans - 1})"
+                )
         if not self.robot and n == 0:
             raise ValueError("robot=False needs n_humans >= 1 (the env would have no agent)")
         _choice("human_policy", self.human_policy, HUMAN_POLICIES)
         if self.human_policy == "learned":
             if not self.human_checkpoint:
-                raise ValueError("human_policy='learned' needs human_checkpoint=PATH (a "
-                                 "train.py +experiment=learned_humans checkpoint)")
+                raise ValueError(
+                    "human_policy='learned' needs human_checkpoint=PATH (a "
+                    "train.py +experiment=learned_humans checkpoint)"
+                )
         elif self.learned_humans or self.human_checkpoint:
-            raise ValueError("learned_humans / human_checkpoint are set but human_policy is "
-                             f"{self.human_policy!r}; use human_policy='learned'")
+            raise ValueError(
+                "learned_humans / human_checkpoint are set but human_policy is "
+                f"{self.human_policy!r}; use human_policy='learned'"
+            )
         count = round(self.robot_step / self.human_dt)
         if count < 1 or abs(count * self.human_dt - self.robot_step) > 1e-9 * self.robot_step:
-            raise ValueError(f"robot_step={self.robot_step} s must be a whole multiple of "
-                             f"human_dt={self.human_dt} s")
+            raise ValueError(
+                f"robot_step={self.robot_step} s must be a whole multiple of "
+                f"human_dt={self.human_dt} s"
+            )
 
     @property
     def learned_mask(self) -> tuple[bool, ...]:
@@ -270,8 +294,7 @@ class EnvConfig:
     @property
     def human_model_name(self) -> str:
         """The crowd's model as one string: its name, or the per-human names joined by "+"."""
-        return self.human_model if isinstance(self.human_model, str) else "+".join(
-            self.human_model)
+        return self.human_model if isinstance(self.human_model, str) else "+".join(self.human_model)
 
     @property
     def substeps(self) -> int:
@@ -300,8 +323,9 @@ class EnvConfig:
             # the suffix is Python's own wording, which wrappers match (torchrl's GymEnv
             # drops a probed ``frameskip`` on "unexpected keyword argument 'frameskip'")
             python = ", ".join(f"unexpected keyword argument {k!r}" for k in unknown)
-            raise UnknownOptionError(f"unknown env option(s) {unknown}; valid options: "
-                                     f"{sorted(known)} ({python})")
+            raise UnknownOptionError(
+                f"unknown env option(s) {unknown}; valid options: {sorted(known)} ({python})"
+            )
         return cls(**kwargs)
 
 
@@ -360,12 +384,15 @@ def _crowd_models(spec: object, n: int) -> str | tuple[str, ...]:
     elif isinstance(spec, Sequence):
         names = [_known_model(f"human_model[{i}]", name) for i, name in enumerate(spec)]
         if len(names) != n:
-            raise ValueError(f"human_model has {len(names)} entries, expected one per human "
-                             f"(n_humans={n})")
+            raise ValueError(
+                f"human_model has {len(names)} entries, expected one per human (n_humans={n})"
+            )
         default = names[0] if names else DEFAULT_HUMAN_MODEL
     else:
-        raise ValueError("human_model must be a model name, a sequence of n_humans names or "
-                         f"a mapping human -> name, got {spec!r}")
+        raise ValueError(
+            "human_model must be a model name, a sequence of n_humans names or "
+            f"a mapping human -> name, got {spec!r}"
+        )
     if not names:
         return default
     return names[0] if len(set(names)) == 1 else tuple(names)
@@ -379,23 +406,24 @@ def _human_reward(weights: object) -> dict[str, float]:
         raise ValueError(f"human_reward must be a mapping of weights, got {weights!r}")
     unknown = sorted(set(weights) - set(HUMAN_REWARD_DEFAULTS))
     if unknown:
-        raise ValueError(f"unknown human_reward weight(s) {unknown}; valid: "
-                         f"{sorted(HUMAN_REWARD_DEFAULTS)}")
+        raise ValueError(
+            f"unknown human_reward weight(s) {unknown}; valid: {sorted(HUMAN_REWARD_DEFAULTS)}"
+        )
     out = dict(HUMAN_REWARD_DEFAULTS)
     for key, value in weights.items():
         if not _is_number(value):
             raise ValueError(f"human_reward[{key!r}] must be a finite number, got {value!r}")
         out[key] = float(value)
     if out["discomfort_dist"] < 0:
-        raise ValueError(f"human_reward['discomfort_dist'] must be >= 0 (m), got "
-                         f"{out['discomfort_dist']!r}")
+        raise ValueError(
+            f"human_reward['discomfort_dist'] must be >= 0 (m), got {out['discomfort_dist']!r}"
+        )
     return out
 
 
 def _known_model(label: str, name: object) -> str:
     if not isinstance(name, str) or name not in MODELS:
-        raise ValueError(f"{label}: unknown motion model {name!r}; known models: "
-                         f"{sorted(MODELS)}")
+        raise ValueError(f"{label}: unknown motion model {name!r}; known models: {sorted(MODELS)}")
     return name
 
 
@@ -407,8 +435,10 @@ def _human_index(key: object, n: int) -> int:
     elif isinstance(key, str) and re.fullmatch(r"human_\d+", key):
         index = int(key.split("_")[1])
     if not 0 <= index < n:
-        raise ValueError(f"human_model key {key!r} is neither 'default' nor a human of this "
-                         f"env (human_0 .. human_{n - 1})")
+        raise ValueError(
+            f"human_model key {key!r} is neither 'default' nor a human of this "
+            f"env (human_0 .. human_{n - 1})"
+        )
     return index
 
 
@@ -417,8 +447,7 @@ def _distinct(models: str | tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _is_number(value: object) -> TypeGuard[numbers.Real]:
-    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
-            and math.isfinite(value))
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _positive(name: str, value: object) -> None:

@@ -111,8 +111,13 @@ class StepResult:
 class SocialNavCore:
     """B independent social-navigation episodes stepped together."""
 
-    def __init__(self, config: EnvConfig, batch_size: int = 1, record: bool = False,
-                 crowd: CrowdController | None = None) -> None:
+    def __init__(
+        self,
+        config: EnvConfig,
+        batch_size: int = 1,
+        record: bool = False,
+        crowd: CrowdController | None = None,
+    ) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be >= 1, got {batch_size!r}")
         self.config = config
@@ -128,12 +133,18 @@ class SocialNavCore:
         self.layouts: list[Layout | None] = [None] * b
         self.obstacles: list[PackedObstacles] = [pack_obstacles(None)] * b
         self.state = CrowdState(
-            position=np.zeros((b, n, 2)), velocity=np.zeros((b, n, 2)), heading=np.zeros((b, n)),
-            angular_velocity=np.zeros((b, n)), body_velocity=np.zeros((b, n, 2)),
-            goal=np.zeros((b, n, 2)), radius=np.full((b, n), 0.3), v_max=np.ones((b, n)),
+            position=np.zeros((b, n, 2)),
+            velocity=np.zeros((b, n, 2)),
+            heading=np.zeros((b, n)),
+            angular_velocity=np.zeros((b, n)),
+            body_velocity=np.zeros((b, n, 2)),
+            goal=np.zeros((b, n, 2)),
+            radius=np.full((b, n), 0.3),
+            v_max=np.ones((b, n)),
         )
         self.robot = RobotState(
-            position=np.zeros((b, 2)), velocity=np.zeros((b, 2)),
+            position=np.zeros((b, 2)),
+            velocity=np.zeros((b, 2)),
             radius=np.full(b, config.robot_radius),
             visible=np.full(b, bool(config.robot_visible)),
         )
@@ -161,9 +172,15 @@ class SocialNavCore:
         self._lookahead = config.reward_mode == "lookahead"
         self._substeps = config.substeps
         self._finish_args = (  # the constant arguments of kernels.finish_step
-            self._lookahead, config.robot_step, config.time_limit, config.success_reward,
-            config.collision_penalty, config.discomfort_dist, config.discomfort_factor,
-            config.discount)
+            self._lookahead,
+            config.robot_step,
+            config.time_limit,
+            config.success_reward,
+            config.collision_penalty,
+            config.discomfort_dist,
+            config.discomfort_factor,
+            config.discount,
+        )
         # the scripted crowd's substeps as one prepared model stepper (see _scripted_substeps)
         self._stepped = isinstance(self.model, SteppedModel)
         self._stepper: tuple[Callable[[], None], np.ndarray] | None = None
@@ -181,8 +198,7 @@ class SocialNavCore:
         # boundary points of polygons/segments (episode -> (edges, row of each edge))
         # refreshed for the robot's position whenever an observation is made
         self._obstacle_rows = ObstacleRows(b, k)
-        self._obs_shapes = ((b, robot_observation_size(n, k)),
-                            (b, n, human_observation_size(n)))
+        self._obs_shapes = ((b, robot_observation_size(n, k)), (b, n, human_observation_size(n)))
         self.finished_records: list[EpisodeRecord | None] = [None] * b
         # humans-only mode (config.robot False) and the per-human bookkeeping of
         # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
@@ -199,11 +215,16 @@ class SocialNavCore:
         self.learned: CrowdController | None = None
         self._learned_mask = np.array(config.learned_mask, dtype=bool).reshape(n)
         if crowd is not None and config.human_policy == "scripted":
-            raise ValueError("a crowd controller was given but human_policy is 'scripted': "
-                             "use human_policy='learned' (learned_humans names its humans)")
+            raise ValueError(
+                "a crowd controller was given but human_policy is 'scripted': "
+                "use human_policy='learned' (learned_humans names its humans)"
+            )
         if config.human_policy != "scripted":
-            self.learned = check_crowd_controller(crowd) if crowd is not None \
+            self.learned = (
+                check_crowd_controller(crowd)
+                if crowd is not None
                 else make_crowd_controller(config)
+            )
             self._learned_action = np.zeros((b, n, 2))
             self._learned_given = np.zeros((b, n), dtype=bool)
 
@@ -212,13 +233,15 @@ class SocialNavCore:
     def reset(self, index: int, seed: int | None = None) -> Layout:
         """Start a new episode in slot ``index``; ``seed`` (an integer >= 0) restarts that
         slot's stream."""
-        if seed is not None and (isinstance(seed, bool | np.bool_)
-                                 or not isinstance(seed, numbers.Integral) or seed < 0):
+        if seed is not None and (
+            isinstance(seed, bool | np.bool_) or not isinstance(seed, numbers.Integral) or seed < 0
+        ):
             raise ValueError(f"seed must be an integer >= 0 or None, got {seed!r}")
         if seed is not None:
             self.rngs[index] = np.random.default_rng(seed)
-        layout = self.scenario.sample(self.n_humans, self.rngs[index],
-                                      randomize_attributes=self.config.randomize_attributes)
+        layout = self.scenario.sample(
+            self.n_humans, self.rngs[index], randomize_attributes=self.config.randomize_attributes
+        )
         self.layouts[index] = layout
         self._trigger[index] = self.scenario.trigger_distance(layout)
         self.noise_rngs[index] = np.random.default_rng(self.rngs[index].integers(2**63))
@@ -255,17 +278,25 @@ class SocialNavCore:
         self.finished_records[index] = None
         if self.record:
             t = self.config.max_steps + 1
-            rec = {"robot_position": np.empty((t, 2)), "robot_velocity": np.empty((t, 2)),
-                   "human_position": np.empty((t, self.n_humans, 2)),
-                   "rewards": np.empty(t - 1), "min_step_distance": np.empty(t - 1)}
+            rec = {
+                "robot_position": np.empty((t, 2)),
+                "robot_velocity": np.empty((t, 2)),
+                "human_position": np.empty((t, self.n_humans, 2)),
+                "rewards": np.empty(t - 1),
+                "min_step_distance": np.empty(t - 1),
+            }
             rec["robot_position"][0] = layout.robot_start
             rec["robot_velocity"][0] = 0.0
             rec["human_position"][0] = layout.position
             self._records[index] = rec
             if self._fused_record:
-                self._record_buffers = (rec["robot_position"], rec["robot_velocity"],
-                                        rec["human_position"], rec["rewards"],
-                                        rec["min_step_distance"])
+                self._record_buffers = (
+                    rec["robot_position"],
+                    rec["robot_velocity"],
+                    rec["human_position"],
+                    rec["rewards"],
+                    rec["min_step_distance"],
+                )
         return layout
 
     # -- actions ----------------------------------------------------------------------------
@@ -278,8 +309,8 @@ class SocialNavCore:
             out = np.empty((self.batch_size, 2))
         if cfg.robot_kinematics == "unicycle":
             out[:], self.robot_heading = unicycle_velocity(
-                self.robot_heading, action, cfg.robot_v_max, cfg.robot_omega_max,
-                cfg.robot_step)
+                self.robot_heading, action, cfg.robot_v_max, cfg.robot_omega_max, cfg.robot_step
+            )
             return out
         if cfg.action_type == "discrete":
             velocity = self.action_set[action.astype(np.int64)]
@@ -295,8 +326,12 @@ class SocialNavCore:
 
     # -- stepping ---------------------------------------------------------------------------
 
-    def step(self, robot_action: np.ndarray | None, human_action: np.ndarray | None = None,
-             human_given: np.ndarray | None = None) -> StepResult:
+    def step(
+        self,
+        robot_action: np.ndarray | None,
+        human_action: np.ndarray | None = None,
+        human_given: np.ndarray | None = None,
+    ) -> StepResult:
         """Advance every episode by one robot step (see the module docstring).
 
         Args:
@@ -307,8 +342,10 @@ class SocialNavCore:
             human_given: [B, N] bool; None: every human is scripted.
         """
         if np.count_nonzero(self.needs_reset):
-            raise RuntimeError(f"episodes {np.flatnonzero(self.needs_reset).tolist()} are "
-                               "over or never started: call reset() first")
+            raise RuntimeError(
+                f"episodes {np.flatnonzero(self.needs_reset).tolist()} are "
+                "over or never started: call reset() first"
+            )
         if self.learned is not None:
             human_action, human_given = self._learned_actions(human_action, human_given)
         if not self.robot_present:
@@ -321,8 +358,9 @@ class SocialNavCore:
         start_robot = robot.position.copy() if lookahead or self._any_obstacles else None
         if lookahead:
             assert start_robot is not None  # copied above in lookahead mode
-            ahead = lookahead_min_distance(start_robot, u, s.position, s.velocity, s.radius,
-                                           robot.radius, cfg.robot_step)
+            ahead = lookahead_min_distance(
+                start_robot, u, s.position, s.velocity, s.radius, robot.radius, cfg.robot_step
+            )
         drive = self._drive_for(human_action, human_given)
         rewarded = self._externally_driven(human_given)
         if rewarded is not None:
@@ -334,13 +372,15 @@ class SocialNavCore:
             hit_obstacle = self._no_obstacle_hit
         else:
             assert start_robot is not None  # copied above where there are obstacles
-            hit_obstacle = robot_obstacle_hits(self.obstacles, start_robot, robot.position,
-                                               robot.radius)
+            hit_obstacle = robot_obstacle_hits(
+                self.obstacles, start_robot, robot.position, robot.radius
+            )
         if rewarded is None:
             human_reward = self.no_human_reward
         else:
-            human_reward = self._human_rewards(rewarded, goal_distance, velocity_before,
-                                               self.time + cfg.robot_step)
+            human_reward = self._human_rewards(
+                rewarded, goal_distance, velocity_before, self.time + cfg.robot_step
+            )
         end = start_robot + u * cfg.robot_step if lookahead else robot.position
         b = self.batch_size
         reward, outcome = np.empty(b), np.empty(b, dtype=np.int64)
@@ -349,20 +389,55 @@ class SocialNavCore:
         buffers = self._record_buffers  # set while a fused-record episode runs
         if buffers is not None:  # one episode, recorded: bookkeeping and record in one call
             near = finish_recorded_step(
-                end, self.robot_goal, robot.radius, distance, hit_obstacle, self.time,
-                self.steps, self.discounted_return, self.needs_reset, reward, outcome,
-                terminated, truncated, s.position, s.goal, self._trigger, self._near,
-                *self._finish_args, robot.position, robot.velocity, min_dist, *buffers)
+                end,
+                self.robot_goal,
+                robot.radius,
+                distance,
+                hit_obstacle,
+                self.time,
+                self.steps,
+                self.discounted_return,
+                self.needs_reset,
+                reward,
+                outcome,
+                terminated,
+                truncated,
+                s.position,
+                s.goal,
+                self._trigger,
+                self._near,
+                *self._finish_args,
+                robot.position,
+                robot.velocity,
+                min_dist,
+                *buffers,
+            )
             if near:
                 self._apply_scenario_rules(self._near[:near])
                 buffers[2][self.steps[0]] = s.position[0]  # the humans after the rules
             if outcome[0] != NONE:
                 self._finish_record(0, int(self.steps[0]), outcome[0], distance, hit_obstacle)
         else:
-            near = finish_step(end, self.robot_goal, robot.radius, distance, hit_obstacle,
-                               self.time, self.steps, self.discounted_return, self.needs_reset,
-                               reward, outcome, terminated, truncated, s.position, s.goal,
-                               self._trigger, self._near, *self._finish_args)
+            near = finish_step(
+                end,
+                self.robot_goal,
+                robot.radius,
+                distance,
+                hit_obstacle,
+                self.time,
+                self.steps,
+                self.discounted_return,
+                self.needs_reset,
+                reward,
+                outcome,
+                terminated,
+                truncated,
+                s.position,
+                s.goal,
+                self._trigger,
+                self._near,
+                *self._finish_args,
+            )
             if near:
                 self._apply_scenario_rules(self._near[:near])
             if self.record:
@@ -375,11 +450,19 @@ class SocialNavCore:
         robot = self.robot if self.robot_present else None
         if drive is None and self._stepped and self._shared_obstacles():
             return self._scripted_substeps(robot)
-        return advance_episodes(self.model, self.state, self._substeps, cfg.human_dt,
-                                self.obstacles, drive=drive, robot=robot)
+        return advance_episodes(
+            self.model,
+            self.state,
+            self._substeps,
+            cfg.human_dt,
+            self.obstacles,
+            drive=drive,
+            robot=robot,
+        )
 
-    def predict_humans(self, model: MotionModel, n_substeps: int, dt: float
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def predict_humans(
+        self, model: MotionModel, n_substeps: int, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The humans' (position [B, N, 2] m, velocity [B, N, 2] m/s) after ``n_substeps``
         substeps of ``dt`` seconds of ``model`` (a separate instance), run on a copy of the
         crowd; a visible robot keeps its current velocity. The env is left unchanged."""
@@ -395,10 +478,16 @@ class SocialNavCore:
         re-preparing the kernel's arguments every step; same result as ``advance``."""
         obstacles, chunks = self.obstacles[0], thread_chunks(self.batch_size)
         key = self._stepper_key
-        if (not key or key[0] is not self.state or key[1] is not robot
-                or key[2] is not obstacles or key[3] != chunks):
-            self._stepper = self.model.stepper(self.state, self._substeps,
-                                               self.config.human_dt, obstacles, None, robot)
+        if (
+            not key
+            or key[0] is not self.state
+            or key[1] is not robot
+            or key[2] is not obstacles
+            or key[3] != chunks
+        ):
+            self._stepper = self.model.stepper(
+                self.state, self._substeps, self.config.human_dt, obstacles, None, robot
+            )
             self._stepper_key = (self.state, robot, obstacles, chunks)
         assert self._stepper is not None  # built with its key
         run, min_dist = self._stepper
@@ -406,8 +495,9 @@ class SocialNavCore:
         run()
         return min_dist.copy()
 
-    def _step_humans_only(self, human_action: np.ndarray | None,
-                          human_given: np.ndarray | None) -> StepResult:
+    def _step_humans_only(
+        self, human_action: np.ndarray | None, human_given: np.ndarray | None
+    ) -> StepResult:
         """:meth:`step` without a robot (``config.robot`` False): every human is rewarded,
         the episode terminates when every human has reached its first goal (outcome
         "success") and is truncated at the time limit ("timeout")."""
@@ -419,8 +509,9 @@ class SocialNavCore:
         min_dist = self._advance_humans(drive)
         self.time += cfg.robot_step
         self.steps += 1
-        human_reward = self._human_rewards(self._all_humans, goal_distance, velocity_before,
-                                           self.time)
+        human_reward = self._human_rewards(
+            self._all_humans, goal_distance, velocity_before, self.time
+        )
         terminated = first_goal_done(self.arrived)
         truncated = (self.time >= cfg.time_limit - 1e-9) & ~terminated
         outcome = np.where(terminated, SUCCESS, np.where(truncated, TIMEOUT, NONE))
@@ -431,19 +522,29 @@ class SocialNavCore:
             self._apply_scenario_rules(self._near[:near])
         if self.record:
             self._record_step(reward, min_dist, outcome)
-        return StepResult(reward=reward, terminated=terminated, truncated=truncated,
-                          outcome=outcome, min_distance=min_dist, human_reward=human_reward)
+        return StepResult(
+            reward=reward,
+            terminated=terminated,
+            truncated=truncated,
+            outcome=outcome,
+            min_distance=min_dist,
+            human_reward=human_reward,
+        )
 
-    def _learned_actions(self, human_action: np.ndarray | None, human_given: np.ndarray | None
-                         ) -> tuple[np.ndarray, np.ndarray]:
+    def _learned_actions(
+        self, human_action: np.ndarray | None, human_given: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The given actions completed with the learned crowd's intents for its humans
         that have no given action (given actions win)."""
         learned = self.learned
         assert learned is not None  # step() calls this only with a crowd controller
         own, seen_robot, others = self.human_observation(dtype=np.float32)
         intent = learned.intent(own, seen_robot, others)
-        drive = self._learned_mask[None] if human_given is None else \
-            self._learned_mask[None] & ~human_given
+        drive = (
+            self._learned_mask[None]
+            if human_given is None
+            else self._learned_mask[None] & ~human_given
+        )
         action, given = self._learned_action, self._learned_given
         if human_given is None:
             action[:] = 0.0
@@ -474,8 +575,9 @@ class SocialNavCore:
         first = self.obstacles[0]
         return all(o is first for o in self.obstacles)
 
-    def _drive_for(self, human_action: np.ndarray | None,
-                   human_given: np.ndarray | None) -> Drive | None:
+    def _drive_for(
+        self, human_action: np.ndarray | None, human_given: np.ndarray | None
+    ) -> Drive | None:
         if human_action is None or human_given is None or not human_given.any():
             return None
         intent = self.scripted_intent()
@@ -496,8 +598,13 @@ class SocialNavCore:
             return np.broadcast_to(self.external, (self.batch_size, self.n_humans))
         return given | self.external
 
-    def _human_rewards(self, mask: np.ndarray, goal_distance: np.ndarray,
-                       velocity_before: np.ndarray, time_after: np.ndarray) -> np.ndarray:
+    def _human_rewards(
+        self,
+        mask: np.ndarray,
+        goal_distance: np.ndarray,
+        velocity_before: np.ndarray,
+        time_after: np.ndarray,
+    ) -> np.ndarray:
         """[B, N] rewards of the humans in ``mask`` (0 for the others), per
         :mod:`socialzoo.envs.human_reward` with ``config.human_reward``'s weights, and the
         per-human bookkeeping (``arrived``, ``arrival_time``, ``human_collided``).
@@ -510,29 +617,67 @@ class SocialNavCore:
         s, robot = self.state, self.robot
         reward = np.empty((self.batch_size, self.n_humans))
         seen = robot.visible if self.robot_present else self._no_robot_seen
-        human_step(s.position, s.velocity, velocity_before, goal_distance, s.goal,
-                   self.first_goal, s.radius, robot.position, robot.radius, seen,
-                   np.ascontiguousarray(mask), time_after, self.arrived, self.arrival_time,
-                   self.human_collided, *self._human_weights, self.config.robot_step, reward)
+        human_step(
+            s.position,
+            s.velocity,
+            velocity_before,
+            goal_distance,
+            s.goal,
+            self.first_goal,
+            s.radius,
+            robot.position,
+            robot.radius,
+            seen,
+            np.ascontiguousarray(mask),
+            time_after,
+            self.arrived,
+            self.arrival_time,
+            self.human_collided,
+            *self._human_weights,
+            self.config.robot_step,
+            reward,
+        )
         return reward
 
     # -- recording --------------------------------------------------------------------------
 
-    def _record_step(self, reward: np.ndarray, min_dist: np.ndarray, outcome: np.ndarray,
-                     distance: np.ndarray | None = None,
-                     hit_obstacle: np.ndarray | None = None) -> None:
+    def _record_step(
+        self,
+        reward: np.ndarray,
+        min_dist: np.ndarray,
+        outcome: np.ndarray,
+        distance: np.ndarray | None = None,
+        hit_obstacle: np.ndarray | None = None,
+    ) -> None:
         for b, rec in enumerate(self._records):
             if rec is None:
                 continue
             k = int(self.steps[b])
-            record_step(b, k, self.robot.position, self.robot.velocity, self.state.position,
-                        reward, min_dist, rec["robot_position"], rec["robot_velocity"],
-                        rec["human_position"], rec["rewards"], rec["min_step_distance"])
+            record_step(
+                b,
+                k,
+                self.robot.position,
+                self.robot.velocity,
+                self.state.position,
+                reward,
+                min_dist,
+                rec["robot_position"],
+                rec["robot_velocity"],
+                rec["human_position"],
+                rec["rewards"],
+                rec["min_step_distance"],
+            )
             if outcome[b] != NONE:
                 self._finish_record(b, k, outcome[b], distance, hit_obstacle)
 
-    def _finish_record(self, b: int, k: int, outcome: int, distance: np.ndarray | None = None,
-                       hit_obstacle: np.ndarray | None = None) -> None:
+    def _finish_record(
+        self,
+        b: int,
+        k: int,
+        outcome: int,
+        distance: np.ndarray | None = None,
+        hit_obstacle: np.ndarray | None = None,
+    ) -> None:
         """Episode ``b`` ended after step ``k``: its record becomes an EpisodeRecord. A
         collision names what was hit: a human (the step's ``distance`` [B] < 0) and/or a
         static obstacle (``hit_obstacle`` [B])."""
@@ -542,13 +687,16 @@ class SocialNavCore:
         collided_with: tuple[str, ...] = ()
         if outcome == COLLISION and distance is not None:
             assert hit_obstacle is not None  # step() passes both (humans-only mode neither)
-            collided_with = tuple(kind for kind, hit in (
-                ("human", distance[b] < 0.0), ("obstacle", bool(hit_obstacle[b]))) if hit)
+            collided_with = tuple(
+                kind
+                for kind, hit in (("human", distance[b] < 0.0), ("obstacle", bool(hit_obstacle[b])))
+                if hit
+            )
         self.finished_records[b] = EpisodeRecord(
             dt=self.config.robot_step,
-            robot_position=rec["robot_position"][:k + 1],
-            robot_velocity=rec["robot_velocity"][:k + 1],
-            human_position=rec["human_position"][:k + 1],
+            robot_position=rec["robot_position"][: k + 1],
+            robot_velocity=rec["robot_velocity"][: k + 1],
+            human_position=rec["human_position"][: k + 1],
             human_radius=layout.radius.copy(),
             robot_radius=float(self.robot.radius[b]),
             robot_start=self.robot_start[b].copy(),
@@ -571,8 +719,9 @@ class SocialNavCore:
         does not see obstacles."""
         return self._obstacle_rows.current(self.robot.position).astype(dtype, copy=True)
 
-    def robot_observation(self, noisy: bool = True, dtype=np.float64
-                          ) -> tuple[np.ndarray, np.ndarray]:
+    def robot_observation(
+        self, noisy: bool = True, dtype=np.float64
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(robot [B, 9] per ROBOT_FEATURES, neighbours [B, N + K, 7] per AGENT_FEATURES: the
         humans, then the K = ``n_obstacle_rows`` static obstacles), new arrays.
 
@@ -583,16 +732,34 @@ class SocialNavCore:
         s = self.state
         b, n, k = self.batch_size, self.n_humans, self.n_obstacle_rows
         robot = np.empty((b, len(ROBOT_FEATURES)), dtype=dtype)
-        robot_features(self.robot.position, self.robot.velocity, self.robot_goal,
-                       self.robot.radius, float(cfg.robot_v_max), self.robot_heading, robot)
+        robot_features(
+            self.robot.position,
+            self.robot.velocity,
+            self.robot_goal,
+            self.robot.radius,
+            float(cfg.robot_v_max),
+            self.robot_heading,
+            robot,
+        )
         position, velocity = s.position, s.velocity
         if noisy and cfg.noise > 0 and n:
-            position, velocity = noisy_relative(self.noise_rngs, self.robot.position,
-                                                self.robot.velocity, position, velocity,
-                                                cfg.noise)
+            position, velocity = noisy_relative(
+                self.noise_rngs,
+                self.robot.position,
+                self.robot.velocity,
+                position,
+                velocity,
+                cfg.noise,
+            )
         humans = np.empty((b, n + k, AGENT_SIZE), dtype=dtype)
-        agent_features(position, velocity, s.radius, s.heading, s.angular_velocity,
-                       humans.reshape(b, (n + k) * AGENT_SIZE)[:, :n * AGENT_SIZE])
+        agent_features(
+            position,
+            velocity,
+            s.radius,
+            s.heading,
+            s.angular_velocity,
+            humans.reshape(b, (n + k) * AGENT_SIZE)[:, : n * AGENT_SIZE],
+        )
         if k:
             humans[:, n:] = self._obstacle_rows.current(self.robot.position)
         return robot, humans
@@ -605,28 +772,57 @@ class SocialNavCore:
         s, r = self.state, self.robot
         position, velocity = s.position, s.velocity
         if cfg.noise > 0 and self.n_humans:
-            position, velocity = noisy_relative(self.noise_rngs, r.position, r.velocity,
-                                                position, velocity, cfg.noise)
+            position, velocity = noisy_relative(
+                self.noise_rngs, r.position, r.velocity, position, velocity, cfg.noise
+            )
         robot = np.empty(self._obs_shapes[0], dtype=dtype)
         humans = np.empty(self._obs_shapes[1], dtype=dtype)
-        observe(r.position, r.velocity, self.robot_goal, r.radius, float(cfg.robot_v_max),
-                self.robot_heading, r.visible, position, velocity, s.position, s.velocity,
-                s.goal, s.radius, s.v_max, s.heading, s.angular_velocity,
-                self._obstacle_rows.current(self.robot.position), robot, humans)
+        observe(
+            r.position,
+            r.velocity,
+            self.robot_goal,
+            r.radius,
+            float(cfg.robot_v_max),
+            self.robot_heading,
+            r.visible,
+            position,
+            velocity,
+            s.position,
+            s.velocity,
+            s.goal,
+            s.radius,
+            s.v_max,
+            s.heading,
+            s.angular_velocity,
+            self._obstacle_rows.current(self.robot.position),
+            robot,
+            humans,
+        )
         return robot, humans
 
-    def human_observation(self, dtype=np.float64
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def human_observation(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(self [B, N, 10], robot [B, N, 6], others [B, N, N-1, 7]) for every human."""
         s = self.state
         b, n = self.batch_size, self.n_humans
         own = np.empty((b, n, len(HUMAN_SELF_FEATURES)), dtype=dtype)
         seen_robot = np.empty((b, n, len(HUMAN_ROBOT_FEATURES)), dtype=dtype)
         others = np.empty((b, n, max(n - 1, 0), len(AGENT_FEATURES)), dtype=dtype)
-        human_features(s.position, s.velocity, s.goal, s.radius, s.v_max, s.heading,
-                       s.angular_velocity, self.robot.position, self.robot.velocity,
-                       self.robot.radius, self.robot.visible, own, seen_robot,
-                       others.reshape(b, n, others.shape[2] * len(AGENT_FEATURES)))
+        human_features(
+            s.position,
+            s.velocity,
+            s.goal,
+            s.radius,
+            s.v_max,
+            s.heading,
+            s.angular_velocity,
+            self.robot.position,
+            self.robot.velocity,
+            self.robot.radius,
+            self.robot.visible,
+            own,
+            seen_robot,
+            others.reshape(b, n, others.shape[2] * len(AGENT_FEATURES)),
+        )
         return own, seen_robot, others
 
 
@@ -637,7 +833,10 @@ def check_layouts(config: EnvConfig, seeds: Iterable[int], what: str = "episode"
     scenario = make_scenario(config.scenario, **config.scenario_params)
     for seed in seeds:
         try:
-            scenario.sample(config.n_humans, np.random.default_rng(seed),
-                            randomize_attributes=config.randomize_attributes)
+            scenario.sample(
+                config.n_humans,
+                np.random.default_rng(seed),
+                randomize_attributes=config.randomize_attributes,
+            )
         except ValueError as exc:
             raise ValueError(f"{what} seed {seed}: {exc}") from None

@@ -29,8 +29,7 @@ from socialzoo.utils.registry import Registry
 class CrowdController(Protocol):
     """Preferred velocities of every human from the humans' observation parts."""
 
-    def intent(self, own: np.ndarray, seen_robot: np.ndarray, others: np.ndarray
-               ) -> np.ndarray:
+    def intent(self, own: np.ndarray, seen_robot: np.ndarray, others: np.ndarray) -> np.ndarray:
         """[B, N, 2] preferred velocities (m/s, world frame)."""
         ...
 
@@ -39,9 +38,9 @@ class CrowdController(Protocol):
 CROWD_CONTROLLERS = Registry("crowd controller", sets_name=False)
 
 
-def register_crowd_controller(name: str,
-                              factory: Callable[[EnvConfig], CrowdController] | None = None
-                              ) -> Any:
+def register_crowd_controller(
+    name: str, factory: Callable[[EnvConfig], CrowdController] | None = None
+) -> Any:
     """Register the factory of ``EnvConfig(human_policy=name)``'s crowd controller: the
     decorator ``@register_crowd_controller("x")`` or ``register_crowd_controller("x", f)``."""
     if name == "scripted":
@@ -53,14 +52,18 @@ def make_crowd_controller(config: EnvConfig) -> CrowdController:
     """The crowd controller of ``config.human_policy`` (built by its registered factory)."""
     factory = CROWD_CONTROLLERS.get(config.human_policy)
     if factory is None:
-        raise ValueError(f"no crowd controller is registered for human_policy="
-                         f"{config.human_policy!r}; registered: {sorted(CROWD_CONTROLLERS)}")
+        raise ValueError(
+            f"no crowd controller is registered for human_policy="
+            f"{config.human_policy!r}; registered: {sorted(CROWD_CONTROLLERS)}"
+        )
     return check_crowd_controller(factory(config))
 
 
 def check_crowd_controller(crowd: object) -> CrowdController:
     """``crowd`` itself; TypeError when it has no ``intent`` method."""
     if not isinstance(crowd, CrowdController):
-        raise TypeError(f"a crowd controller needs an intent(own, seen_robot, others) "
-                        f"method; got {type(crowd).__name__}")
+        raise TypeError(
+            f"a crowd controller needs an intent(own, seen_robot, others) "
+            f"method; got {type(crowd).__name__}"
+        )
     return crowd

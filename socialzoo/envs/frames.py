@@ -46,8 +46,9 @@ def frame_angle(robot_observation: np.ndarray, frame: str) -> np.ndarray:
         return obs[..., _R["heading"]].astype(np.float64)
     if frame == "goal":
         obs = obs.astype(np.float64)
-        return atan2(obs[..., _R["gy"]] - obs[..., _R["py"]],
-                     obs[..., _R["gx"]] - obs[..., _R["px"]])
+        return atan2(
+            obs[..., _R["gy"]] - obs[..., _R["py"]], obs[..., _R["gx"]] - obs[..., _R["px"]]
+        )
     if frame == "world":
         return np.zeros(obs.shape[:-1])
     raise ValueError(f"observation_frame must be 'world', 'robot' or 'goal', got {frame!r}")
@@ -70,8 +71,10 @@ def to_frame(robot_observation: np.ndarray, frame: str, dtype=None) -> np.ndarra
     robot = out[..., :ROBOT_SIZE]
     humans = out[..., ROBOT_SIZE:].reshape(*obs.shape[:-1], count, AGENT_SIZE)
     # the robot's own block broadcasts over [...], the humans' over [..., N]
-    blocks = ((robot, _R, angle[..., 0], origin, ("px", "vx", "gx")),
-              (humans, _H, angle, origin[..., None, :], ("px", "vx")))
+    blocks = (
+        (robot, _R, angle[..., 0], origin, ("px", "vx", "gx")),
+        (humans, _H, angle, origin[..., None, :], ("px", "vx")),
+    )
     for block, cols, a, o, vectors in blocks:
         c, s = np.cos(a), np.sin(a)
         for first in vectors:

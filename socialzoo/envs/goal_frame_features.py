@@ -45,8 +45,12 @@ def observation_dim(n_neighbors: int) -> int:
 
 def observation_layout(n_neighbors: int) -> dict[str, Any]:
     """What a checkpoint records about the features its actor reads."""
-    return {"features": FEATURE_VERSION, "n_neighbors": int(n_neighbors),
-            "dim": observation_dim(n_neighbors), "action": "goal_frame_v0_units"}
+    return {
+        "features": FEATURE_VERSION,
+        "n_neighbors": int(n_neighbors),
+        "dim": observation_dim(n_neighbors),
+        "action": "goal_frame_v0_units",
+    }
 
 
 def goal_frame(own: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -62,12 +66,18 @@ def goal_frame(own: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 def _rotate(vec: torch.Tensor, e: torch.Tensor) -> torch.Tensor:
     """World vectors [..., 2] into the frame whose x axis is e ([..., 2], broadcast)."""
-    return torch.stack([vec[..., 0] * e[..., 0] + vec[..., 1] * e[..., 1],
-                        -vec[..., 0] * e[..., 1] + vec[..., 1] * e[..., 0]], dim=-1)
+    return torch.stack(
+        [
+            vec[..., 0] * e[..., 0] + vec[..., 1] * e[..., 1],
+            -vec[..., 0] * e[..., 1] + vec[..., 1] * e[..., 0],
+        ],
+        dim=-1,
+    )
 
 
-def goal_frame_features(own: torch.Tensor, seen_robot: torch.Tensor, others: torch.Tensor,
-                   n_neighbors: int) -> torch.Tensor:
+def goal_frame_features(
+    own: torch.Tensor, seen_robot: torch.Tensor, others: torch.Tensor, n_neighbors: int
+) -> torch.Tensor:
     """Feature vectors [..., D] (see the module docstring) from the env's human
     observation parts ``own`` [..., 10], ``seen_robot`` [..., 6], ``others`` [..., M, 7]."""
     own, seen_robot, others = own.float(), seen_robot.float(), others.float()
@@ -75,22 +85,38 @@ def goal_frame_features(own: torch.Tensor, seen_robot: torch.Tensor, others: tor
     pos = own[..., [_S["px"], _S["py"]]]
     vel = own[..., [_S["vx"], _S["vy"]]]
     radius = own[..., _S["radius"]]
-    mine = torch.cat([dist[..., None], _rotate(vel, e), own[..., _S["v_max"], None],
-                      radius[..., None]], dim=-1)
+    mine = torch.cat(
+        [dist[..., None], _rotate(vel, e), own[..., _S["v_max"], None], radius[..., None]], dim=-1
+    )
     # candidates: the other humans, then the robot (present only when seen)
-    robot = torch.cat([seen_robot[..., [_R["px"], _R["py"], _R["vx"], _R["vy"]]],
-                       seen_robot[..., _R["radius"], None]], dim=-1)
+    robot = torch.cat(
+        [
+            seen_robot[..., [_R["px"], _R["py"], _R["vx"], _R["vy"]]],
+            seen_robot[..., _R["radius"], None],
+        ],
+        dim=-1,
+    )
     humans = others[..., [_A["px"], _A["py"], _A["vx"], _A["vy"], _A["radius"]]]
     cand = torch.cat([humans, robot[..., None, :]], dim=-2)  # [..., M+1, 5]
-    present = torch.cat([torch.ones_like(others[..., 0]), seen_robot[..., _R["visible"], None]],
-                        dim=-1) > 0.5
+    present = (
+        torch.cat([torch.ones_like(others[..., 0]), seen_robot[..., _R["visible"], None]], dim=-1)
+        > 0.5
+    )
     rel_p = cand[..., 0:2] - pos[..., None, :]
     rel_v = cand[..., 2:4] - vel[..., None, :]
     radii = cand[..., 4] + radius[..., None]
     surface = torch.linalg.vector_norm(rel_p, dim=-1) - radii
     e_c = e[..., None, :]
-    slots = torch.cat([_rotate(rel_p, e_c), _rotate(rel_v, e_c), radii[..., None],
-                       surface[..., None], torch.ones_like(surface)[..., None]], dim=-1)
+    slots = torch.cat(
+        [
+            _rotate(rel_p, e_c),
+            _rotate(rel_v, e_c),
+            radii[..., None],
+            surface[..., None],
+            torch.ones_like(surface)[..., None],
+        ],
+        dim=-1,
+    )
     slots = torch.where(present[..., None], slots, torch.zeros_like(slots))
     key = torch.where(present, surface, torch.full_like(surface, torch.inf))
     m = cand.shape[-2]
@@ -109,6 +135,11 @@ def intent_from_action(action: torch.Tensor, own: torch.Tensor) -> torch.Tensor:
     e, _ = goal_frame(own.float())
     v0 = own[..., _S["v_max"]].float()[..., None]
     a = action.float()
-    world = torch.stack([a[..., 0] * e[..., 0] - a[..., 1] * e[..., 1],
-                         a[..., 0] * e[..., 1] + a[..., 1] * e[..., 0]], dim=-1)
+    world = torch.stack(
+        [
+            a[..., 0] * e[..., 0] - a[..., 1] * e[..., 1],
+            a[..., 0] * e[..., 1] + a[..., 1] * e[..., 0],
+        ],
+        dim=-1,
+    )
     return world * v0

@@ -57,7 +57,8 @@ class SocialNavGymEnv(gymnasium.Env):
     def _observation(self) -> np.ndarray:
         frame = self.config.observation_frame
         robot, humans = self.core.robot_observation(
-            dtype=self._dtype if frame == "world" else np.float64)
+            dtype=self._dtype if frame == "world" else np.float64
+        )
         flat = np.concatenate([robot[0], humans[0].ravel()])
         return flat if frame == "world" else to_frame(flat, frame, self._dtype)
 
@@ -77,18 +78,28 @@ class SocialNavGymEnv(gymnasium.Env):
         result = core.step(robot_action[None])
         reward = float(result.reward[0])
         if shaping:
-            reward += shaping * float(before - goal_distance(core.robot.position[0],
-                                                             core.robot_goal[0]))
-        info: dict[str, Any] = {"outcome": OUTCOME_NAMES[int(result.outcome[0])],
-                                "time": float(core.time[0]),
-                                "min_distance": float(result.min_distance[0]),
-                                "discounted_return": float(core.discounted_return[0])}
+            reward += shaping * float(
+                before - goal_distance(core.robot.position[0], core.robot_goal[0])
+            )
+        info: dict[str, Any] = {
+            "outcome": OUTCOME_NAMES[int(result.outcome[0])],
+            "time": float(core.time[0]),
+            "min_distance": float(result.min_distance[0]),
+            "discounted_return": float(core.discounted_return[0]),
+        }
         if (result.terminated[0] or result.truncated[0]) and core.finished_records[0]:
-            info[INFO_KEY] = info_metrics(episode_metrics(core.finished_records[0],
-                                                          gamma=self.config.gamma,
-                                                          v_max=self.config.robot_v_max))
-        return (self._observation(), reward, bool(result.terminated[0]),
-                bool(result.truncated[0]), info)
+            info[INFO_KEY] = info_metrics(
+                episode_metrics(
+                    core.finished_records[0], gamma=self.config.gamma, v_max=self.config.robot_v_max
+                )
+            )
+        return (
+            self._observation(),
+            reward,
+            bool(result.terminated[0]),
+            bool(result.truncated[0]),
+            info,
+        )
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -96,6 +107,12 @@ class SocialNavGymEnv(gymnasium.Env):
         from socialzoo.render import render_frame
 
         core = self.core
-        return render_frame(core.robot.position[0], float(core.robot.radius[0]),
-                            core.state.position[0], core.state.radius[0], core.robot_goal[0],
-                            obstacles=core.layouts[0].obstacles, time=float(core.time[0]))
+        return render_frame(
+            core.robot.position[0],
+            float(core.robot.radius[0]),
+            core.state.position[0],
+            core.state.radius[0],
+            core.robot_goal[0],
+            obstacles=core.layouts[0].obstacles,
+            time=float(core.time[0]),
+        )

@@ -39,10 +39,31 @@ Weights = tuple[float, float, float, float, float, float]
 
 
 @nb.njit(cache=True, error_model="numpy")
-def human_step(position, velocity, velocity_before, goal_distance_before, goal, first_goal,
-               radius, robot_pos, robot_radius, robot_seen, mask, time_after, arrived,
-               arrival_time, collided, w_progress, w_arrival, w_collision, w_discomfort,
-               discomfort_dist, w_effort, robot_step, reward):
+def human_step(
+    position,
+    velocity,
+    velocity_before,
+    goal_distance_before,
+    goal,
+    first_goal,
+    radius,
+    robot_pos,
+    robot_radius,
+    robot_seen,
+    mask,
+    time_after,
+    arrived,
+    arrival_time,
+    collided,
+    w_progress,
+    w_arrival,
+    w_collision,
+    w_discomfort,
+    discomfort_dist,
+    w_effort,
+    robot_step,
+    reward,
+):
     """Fill ``reward`` [B, N] (0 where not ``mask``) and update the bookkeeping in place.
 
     ``goal_distance_before`` [B, N]: |g - p| before the step (m); ``robot_seen`` [B] bool
@@ -100,12 +121,16 @@ def human_step(position, velocity, velocity_before, goal_distance_before, goal, 
 def weights_tuple(weights: Mapping[str, float]) -> Weights:
     """The kernel's weight arguments in :data:`WEIGHT_ORDER`."""
     progress, arrival, collision, discomfort, discomfort_dist, effort = (
-        float(weights[k]) for k in WEIGHT_ORDER)
+        float(weights[k]) for k in WEIGHT_ORDER
+    )
     return progress, arrival, collision, discomfort, discomfort_dist, effort
 
 
 def first_goal_done(arrived: np.ndarray) -> np.ndarray:
     """[B] whether every human of each episode has reached its first goal."""
     # all(axis=1) of a 2-D array is an array (the stubs allow a numpy.bool for any shape)
-    return cast(np.ndarray, arrived.all(axis=1)) if arrived.shape[1] else \
-        np.ones(arrived.shape[0], dtype=bool)
+    return (
+        cast(np.ndarray, arrived.all(axis=1))
+        if arrived.shape[1]
+        else np.ones(arrived.shape[0], dtype=bool)
+    )

@@ -22,8 +22,11 @@ ENV_NON_RESULT_FIELDS = ("render_mode",)
 def env_fields(config: Any) -> dict[str, Any]:
     """Every field of an :class:`~socialzoo.envs.EnvConfig` that changes results, flat
     (``env.<field>``); a learned crowd's checkpoint is named by its content hash."""
-    fields = {f"env.{k}": v for k, v in dataclasses.asdict(config).items()
-              if k not in ENV_NON_RESULT_FIELDS}
+    fields = {
+        f"env.{k}": v
+        for k, v in dataclasses.asdict(config).items()
+        if k not in ENV_NON_RESULT_FIELDS
+    }
     if fields.get("env.human_checkpoint"):
         fields["env.human_checkpoint"] = "sha256:" + file_sha256(fields["env.human_checkpoint"])
     return canonical(fields)

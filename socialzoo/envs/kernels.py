@@ -40,8 +40,18 @@ def holonomic_velocity(action, v_max, heading, out):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def outcome_of(d, reached, timed_out, collided, success_reward, collision_penalty,
-               discomfort_dist, discomfort_factor, robot_step, timeout_overrides):
+def outcome_of(
+    d,
+    reached,
+    timed_out,
+    collided,
+    success_reward,
+    collision_penalty,
+    discomfort_dist,
+    discomfort_factor,
+    robot_step,
+    timeout_overrides,
+):
     """(reward, outcome code) of one episode's step: :func:`step_outcome` for one entry."""
     r = 0.0
     if 0.0 <= d < discomfort_dist:
@@ -59,8 +69,18 @@ def outcome_of(d, reached, timed_out, collided, success_reward, collision_penalt
 
 
 @nb.njit(cache=True, error_model="numpy")
-def step_outcome(distance, reached, timed_out, collided, success_reward, collision_penalty,
-                 discomfort_dist, discomfort_factor, robot_step, timeout_overrides):
+def step_outcome(
+    distance,
+    reached,
+    timed_out,
+    collided,
+    success_reward,
+    collision_penalty,
+    discomfort_dist,
+    discomfort_factor,
+    robot_step,
+    timeout_overrides,
+):
     """Reward [B] and outcome code [B] of one step (rules in :mod:`socialzoo.envs.reward`).
 
     ``timeout_overrides`` is the lookahead mode (a timeout step gets reward 0 and ends
@@ -72,15 +92,24 @@ def step_outcome(distance, reached, timed_out, collided, success_reward, collisi
     outcome = np.zeros(n, dtype=np.int64)
     for b in range(n):
         reward[b], outcome[b] = outcome_of(
-            distance[b], reached[b], timed_out[b], collided[b], success_reward,
-            collision_penalty, discomfort_dist, discomfort_factor, robot_step,
-            timeout_overrides)
+            distance[b],
+            reached[b],
+            timed_out[b],
+            collided[b],
+            success_reward,
+            collision_penalty,
+            discomfort_dist,
+            discomfort_factor,
+            robot_step,
+            timeout_overrides,
+        )
     return reward, outcome
 
 
 # -- observations: one kernel per block, writing where it is told --------------------------
 # Written out with plain indexing: helpers taking row views cost a view and its reference
 # counting per call, which tripled the batched human observations.
+
 
 @nb.njit(cache=True, error_model="numpy")
 def robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, heading, out):
@@ -114,8 +143,22 @@ def agent_features(position, velocity, radius, heading, omega, out):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def human_features(position, velocity, goal, radius, v_max, heading, omega, robot_pos,
-                   robot_vel, robot_radius, robot_visible, own, seen_robot, others):
+def human_features(
+    position,
+    velocity,
+    goal,
+    radius,
+    v_max,
+    heading,
+    omega,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    robot_visible,
+    own,
+    seen_robot,
+    others,
+):
     """Fill every human's observation: ``own`` [B, N, 10] (HUMAN_SELF_FEATURES),
     ``seen_robot`` [B, N, 6] (HUMAN_ROBOT_FEATURES, zeros when the robot is invisible) and
     ``others`` [B, N, 7(N-1)] (AGENT_FEATURES of every other human in index order, the
@@ -177,9 +220,27 @@ def closest_boundary_points(point, edges, row, rows):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def observe(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading, robot_visible,
-            seen_pos, seen_vel, position, velocity, goal, radius, human_v_max, heading, omega,
-            obstacle_rows, robot_out, humans_out):
+def observe(
+    robot_pos,
+    robot_vel,
+    robot_goal,
+    robot_radius,
+    v_max,
+    robot_heading,
+    robot_visible,
+    seen_pos,
+    seen_vel,
+    position,
+    velocity,
+    goal,
+    radius,
+    human_v_max,
+    heading,
+    omega,
+    obstacle_rows,
+    robot_out,
+    humans_out,
+):
     """Every agent's flat observation in one call (the ParallelEnv's layout), by the same
     kernels as the structured observations, on the blocks of the flat arrays.
 
@@ -191,21 +252,53 @@ def observe(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading
     """
     n = position.shape[1]
     start = ROBOT_SIZE + AGENT_SIZE * n
-    robot_features(robot_pos, robot_vel, robot_goal, robot_radius, v_max, robot_heading,
-                   robot_out[:, :ROBOT_SIZE])
+    robot_features(
+        robot_pos,
+        robot_vel,
+        robot_goal,
+        robot_radius,
+        v_max,
+        robot_heading,
+        robot_out[:, :ROBOT_SIZE],
+    )
     agent_features(seen_pos, seen_vel, radius, heading, omega, robot_out[:, ROBOT_SIZE:start])
     for b in range(obstacle_rows.shape[0]):
         for k in range(obstacle_rows.shape[1]):
             for f in range(AGENT_SIZE):
                 robot_out[b, start + AGENT_SIZE * k + f] = obstacle_rows[b, k, f]
-    human_features(position, velocity, goal, radius, human_v_max, heading, omega, robot_pos,
-                   robot_vel, robot_radius, robot_visible, humans_out[:, :, :SELF_SIZE],
-                   humans_out[:, :, SELF_SIZE:OTHERS_START], humans_out[:, :, OTHERS_START:])
+    human_features(
+        position,
+        velocity,
+        goal,
+        radius,
+        human_v_max,
+        heading,
+        omega,
+        robot_pos,
+        robot_vel,
+        robot_radius,
+        robot_visible,
+        humans_out[:, :, :SELF_SIZE],
+        humans_out[:, :, SELF_SIZE:OTHERS_START],
+        humans_out[:, :, OTHERS_START:],
+    )
 
 
 @nb.njit(cache=True)
-def record_step(b, k, robot_pos, robot_vel, human_pos, reward, min_dist, rec_robot_pos,
-                rec_robot_vel, rec_human_pos, rec_rewards, rec_min_dist):
+def record_step(
+    b,
+    k,
+    robot_pos,
+    robot_vel,
+    human_pos,
+    reward,
+    min_dist,
+    rec_robot_pos,
+    rec_robot_vel,
+    rec_human_pos,
+    rec_rewards,
+    rec_min_dist,
+):
     """Store episode ``b`` after its step ``k`` in its record: robot and human positions
     and the robot velocity in row k, the step's reward and closest distance in row k - 1."""
     rec_robot_pos[k, 0] = robot_pos[b, 0]
@@ -236,11 +329,33 @@ def near_goal_slots(position, goal, trigger, out):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time, steps,
-                discounted_return, needs_reset, reward, outcome, terminated, truncated,
-                position, goal, trigger, near, lookahead, robot_step, time_limit,
-                success_reward, collision_penalty, discomfort_dist, discomfort_factor,
-                discount):
+def finish_step(
+    robot_end,
+    robot_goal,
+    robot_radius,
+    distance,
+    hit_obstacle,
+    time,
+    steps,
+    discounted_return,
+    needs_reset,
+    reward,
+    outcome,
+    terminated,
+    truncated,
+    position,
+    goal,
+    trigger,
+    near,
+    lookahead,
+    robot_step,
+    time_limit,
+    success_reward,
+    collision_penalty,
+    discomfort_dist,
+    discomfort_factor,
+    discount,
+):
     """Close one robot step for B episodes, in place: advance ``time``/``steps``, decide
     success (``robot_end`` within the robot radius of its goal), timeout and collision
     (``distance`` < 0 or ``hit_obstacle``), add the discounted reward, and fill
@@ -261,9 +376,18 @@ def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, tim
         steps[b] += 1
         timed_out = (before if lookahead else time[b]) >= limit - 1e-9
         collided = distance[b] < 0.0 or hit_obstacle[b]
-        r, code = outcome_of(distance[b], reached, timed_out, collided, success_reward,
-                             collision_penalty, discomfort_dist, discomfort_factor,
-                             robot_step, lookahead)
+        r, code = outcome_of(
+            distance[b],
+            reached,
+            timed_out,
+            collided,
+            success_reward,
+            collision_penalty,
+            discomfort_dist,
+            discomfort_factor,
+            robot_step,
+            lookahead,
+        )
         reward[b] = r
         outcome[b] = code
         discounted_return[b] += discount ** (steps[b] - 1) * r
@@ -274,22 +398,84 @@ def finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, tim
 
 
 @nb.njit(cache=True, error_model="numpy")
-def finish_recorded_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time,
-                         steps, discounted_return, needs_reset, reward, outcome, terminated,
-                         truncated, position, goal, trigger, near, lookahead, robot_step,
-                         time_limit, success_reward, collision_penalty, discomfort_dist,
-                         discomfort_factor, discount, robot_pos, robot_vel, min_dist,
-                         rec_robot_pos, rec_robot_vel, rec_human_pos, rec_rewards,
-                         rec_min_dist):
+def finish_recorded_step(
+    robot_end,
+    robot_goal,
+    robot_radius,
+    distance,
+    hit_obstacle,
+    time,
+    steps,
+    discounted_return,
+    needs_reset,
+    reward,
+    outcome,
+    terminated,
+    truncated,
+    position,
+    goal,
+    trigger,
+    near,
+    lookahead,
+    robot_step,
+    time_limit,
+    success_reward,
+    collision_penalty,
+    discomfort_dist,
+    discomfort_factor,
+    discount,
+    robot_pos,
+    robot_vel,
+    min_dist,
+    rec_robot_pos,
+    rec_robot_vel,
+    rec_human_pos,
+    rec_rewards,
+    rec_min_dist,
+):
     """:func:`finish_step` of one recorded episode (B = 1) fused with its
     :func:`record_step` (one compiled call instead of two); returns the count of
     :func:`finish_step`. The humans are recorded before the scenario's rules run: the
     caller re-records them where the rules moved someone."""
-    count = finish_step(robot_end, robot_goal, robot_radius, distance, hit_obstacle, time,
-                        steps, discounted_return, needs_reset, reward, outcome, terminated,
-                        truncated, position, goal, trigger, near, lookahead, robot_step,
-                        time_limit, success_reward, collision_penalty, discomfort_dist,
-                        discomfort_factor, discount)
-    record_step(0, steps[0], robot_pos, robot_vel, position, reward, min_dist, rec_robot_pos,
-                rec_robot_vel, rec_human_pos, rec_rewards, rec_min_dist)
+    count = finish_step(
+        robot_end,
+        robot_goal,
+        robot_radius,
+        distance,
+        hit_obstacle,
+        time,
+        steps,
+        discounted_return,
+        needs_reset,
+        reward,
+        outcome,
+        terminated,
+        truncated,
+        position,
+        goal,
+        trigger,
+        near,
+        lookahead,
+        robot_step,
+        time_limit,
+        success_reward,
+        collision_penalty,
+        discomfort_dist,
+        discomfort_factor,
+        discount,
+    )
+    record_step(
+        0,
+        steps[0],
+        robot_pos,
+        robot_vel,
+        position,
+        reward,
+        min_dist,
+        rec_robot_pos,
+        rec_robot_vel,
+        rec_human_pos,
+        rec_rewards,
+        rec_min_dist,
+    )
     return count

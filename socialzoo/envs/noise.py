@@ -13,9 +13,14 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def noisy_relative(rngs: Sequence[np.random.Generator], robot_position: np.ndarray,
-                   robot_velocity: np.ndarray, position: np.ndarray, velocity: np.ndarray,
-                   sigma: float) -> tuple[np.ndarray, np.ndarray]:
+def noisy_relative(
+    rngs: Sequence[np.random.Generator],
+    robot_position: np.ndarray,
+    robot_velocity: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    sigma: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Noisy world-frame human positions/velocities [B, N, 2] (m, m/s) seen by the robot.
 
     Args:

@@ -43,8 +43,7 @@ ROBOT_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "headin
 #: of every static obstacle the robot sees.
 AGENT_FEATURES = ("px", "py", "vx", "vy", "radius", "heading", "omega")
 #: Features of a human's own state in its observation.
-HUMAN_SELF_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading",
-                       "omega")
+HUMAN_SELF_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading", "omega")
 #: Features of the robot in a human's observation (all 0 when the robot is invisible).
 HUMAN_ROBOT_FEATURES = ("px", "py", "vx", "vy", "radius", "visible")
 
@@ -92,15 +91,24 @@ def split_robot_observation(observation: Any, n_obstacles: int = 0) -> dict[str,
     ``n_obstacles`` is K, the env's ``n_obstacle_rows`` (0: every row is a human).
     """
     count = _count(observation.shape[-1], ROBOT_SIZE, "robot")
-    if isinstance(n_obstacles, bool) or not isinstance(n_obstacles, numbers.Integral) \
-            or not 0 <= n_obstacles <= count:
-        raise ValueError(f"n_obstacles must be an integer in [0, {count}] (the vector holds "
-                         f"{count} neighbour rows), got {n_obstacles!r}")
+    if (
+        isinstance(n_obstacles, bool)
+        or not isinstance(n_obstacles, numbers.Integral)
+        or not 0 <= n_obstacles <= count
+    ):
+        raise ValueError(
+            f"n_obstacles must be an integer in [0, {count}] (the vector holds "
+            f"{count} neighbour rows), got {n_obstacles!r}"
+        )
     lead = tuple(observation.shape[:-1])
     neighbours = observation[..., ROBOT_SIZE:].reshape(*lead, count, AGENT_SIZE)
     n_humans = count - int(n_obstacles)
-    return {"robot": observation[..., :ROBOT_SIZE], "humans": neighbours[..., :n_humans, :],
-            "obstacles": neighbours[..., n_humans:, :], "neighbours": neighbours}
+    return {
+        "robot": observation[..., :ROBOT_SIZE],
+        "humans": neighbours[..., :n_humans, :],
+        "obstacles": neighbours[..., n_humans:, :],
+        "neighbours": neighbours,
+    }
 
 
 def split_human_observation(observation: Any) -> dict[str, Any]:
@@ -108,9 +116,11 @@ def split_human_observation(observation: Any) -> dict[str, Any]:
     human's flat vector(s)."""
     count = _count(observation.shape[-1], OTHERS_START, "human")
     lead = tuple(observation.shape[:-1])
-    return {"self": observation[..., :SELF_SIZE],
-            "robot": observation[..., SELF_SIZE:OTHERS_START],
-            "others": observation[..., OTHERS_START:].reshape(*lead, count, AGENT_SIZE)}
+    return {
+        "self": observation[..., :SELF_SIZE],
+        "robot": observation[..., SELF_SIZE:OTHERS_START],
+        "others": observation[..., OTHERS_START:].reshape(*lead, count, AGENT_SIZE),
+    }
 
 
 def robot_parts(observation: RobotObservation) -> tuple[np.ndarray, np.ndarray]:

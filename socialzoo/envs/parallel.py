@@ -62,15 +62,18 @@ if TYPE_CHECKING:
     import pygame
 
 #: Features of each human in :meth:`SocialNavParallelEnv.state`.
-STATE_HUMAN_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading",
-                        "omega")
+STATE_HUMAN_FEATURES = ("px", "py", "vx", "vy", "gx", "gy", "radius", "v_max", "heading", "omega")
 
 
 class SocialNavParallelEnv(ParallelEnv):
     """Social navigation among a simulated crowd (see the module docstring)."""
 
-    metadata = {"name": "socialzoo_v0", "render_modes": ["rgb_array", "human"],
-                "render_fps": 4, "is_parallelizable": True}
+    metadata = {
+        "name": "socialzoo_v0",
+        "render_modes": ["rgb_array", "human"],
+        "render_fps": 4,
+        "is_parallelizable": True,
+    }
 
     def __init__(self, config: EnvConfig | None = None, **options: Any) -> None:
         if config is not None and options:
@@ -80,7 +83,8 @@ class SocialNavParallelEnv(ParallelEnv):
         self.core = SocialNavCore(self.config, batch_size=1, record=True)
         self._has_robot = bool(self.config.robot)
         self.possible_agents = (["robot"] if self._has_robot else []) + list(
-            self.config.human_names)
+            self.config.human_names
+        )
         self.agents: list[str] = []
         self._human_names = self.config.human_names
         self._human_index = {name: i for i, name in enumerate(self._human_names)}
@@ -97,10 +101,12 @@ class SocialNavParallelEnv(ParallelEnv):
         human_obs = sz_spaces.human_observation_space(self.config)
         robot_act = sz_spaces.robot_action_space(self.config)
         human_act = sz_spaces.human_action_space(self.config)
-        self._observation_spaces = {a: robot_obs if a == "robot" else human_obs
-                                    for a in self.possible_agents}
-        self._action_spaces = {a: robot_act if a == "robot" else human_act
-                               for a in self.possible_agents}
+        self._observation_spaces = {
+            a: robot_obs if a == "robot" else human_obs for a in self.possible_agents
+        }
+        self._action_spaces = {
+            a: robot_act if a == "robot" else human_act for a in self.possible_agents
+        }
         state_size = len(STATE_HUMAN_FEATURES) * n + (ROBOT_SIZE if self._has_robot else 0)
         #: The global state's space (:meth:`state`): unbounded, ``obs_dtype``.
         self.state_space = Box(-np.inf, np.inf, shape=(state_size,), dtype=self._dtype)
@@ -135,8 +141,9 @@ class SocialNavParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("the episode is over: call reset() before step()")
         if not isinstance(actions, dict):
-            raise ValueError("actions must be a dict agent -> action, got "
-                             f"{type(actions).__name__}")
+            raise ValueError(
+                f"actions must be a dict agent -> action, got {type(actions).__name__}"
+            )
         if not self._has_robot:
             return self._step_humans_only(actions)
         only_robot = len(actions) == 1 and "robot" in actions
@@ -158,10 +165,10 @@ class SocialNavParallelEnv(ParallelEnv):
         rewards["robot"] = result.reward.item()
         if shaping:
             rewards["robot"] += shaping * float(
-                before - goal_distance(core.robot.position[0], core.robot_goal[0]))
+                before - goal_distance(core.robot.position[0], core.robot_goal[0])
+            )
         if result.human_reward is not core.no_human_reward:
-            rewards.update(zip(self._human_names, result.human_reward[0].tolist(),
-                               strict=True))
+            rewards.update(zip(self._human_names, result.human_reward[0].tolist(), strict=True))
         terminations = self._flags[terminated].copy()
         truncations = self._flags[truncated].copy()
         robot_info = {
@@ -171,9 +178,11 @@ class SocialNavParallelEnv(ParallelEnv):
             "discounted_return": core.discounted_return.item(),
         }
         if done and core.finished_records[0] is not None:
-            robot_info[INFO_KEY] = info_metrics(episode_metrics(
-                core.finished_records[0], gamma=self.config.gamma,
-                v_max=self.config.robot_v_max))
+            robot_info[INFO_KEY] = info_metrics(
+                episode_metrics(
+                    core.finished_records[0], gamma=self.config.gamma, v_max=self.config.robot_v_max
+                )
+            )
         infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
         infos["robot"] = robot_info
         observations = self._observations()
@@ -196,10 +205,15 @@ class SocialNavParallelEnv(ParallelEnv):
         truncations = dict.fromkeys(self.agents, truncated)
         arrived, collided = core.arrived[0].tolist(), core.human_collided[0].tolist()
         times = core.arrival_time[0].tolist()
-        infos = {name: {"arrived": a, "collided": c, "success": a and not c,
-                        "time_to_goal": None if t != t else t}  # None: not arrived (NaN)
-                 for name, a, c, t in zip(self._human_names, arrived, collided, times,
-                                          strict=True)}
+        infos = {
+            name: {
+                "arrived": a,
+                "collided": c,
+                "success": a and not c,
+                "time_to_goal": None if t != t else t,
+            }  # None: not arrived (NaN)
+            for name, a, c, t in zip(self._human_names, arrived, collided, times, strict=True)
+        }
         observations = self._observations()
         if terminated or truncated:
             if core.finished_records[0] is not None:
@@ -214,11 +228,15 @@ class SocialNavParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _check_action_agents(self, actions: dict[str, Any]) -> None:
-        unknown = [a for a in actions if a not in self._human_index
-                   and (a != "robot" or not self._has_robot)]
+        unknown = [
+            a
+            for a in actions
+            if a not in self._human_index and (a != "robot" or not self._has_robot)
+        ]
         if unknown:
-            raise ValueError(f"actions for unknown agents {unknown}; agents are "
-                             f"{self._agents_text()}")
+            raise ValueError(
+                f"actions for unknown agents {unknown}; agents are {self._agents_text()}"
+            )
         if self._has_robot and "robot" not in actions:
             raise ValueError("the robot's action is required in every step")
 
@@ -231,8 +249,9 @@ class SocialNavParallelEnv(ParallelEnv):
             i = self._human_index[name]
             self._human_action[0, i] = sz_spaces.check_vector_action(name, action)
             self._human_given[0, i] = True
-        missing = [h for h in self.config.external_humans
-                   if not self._human_given[0, self._human_index[h]]]
+        missing = [
+            h for h in self.config.external_humans if not self._human_given[0, self._human_index[h]]
+        ]
         if missing:
             raise ValueError(f"external_humans {missing} need an action in every step")
         return self._human_action, self._human_given
@@ -267,9 +286,18 @@ class SocialNavParallelEnv(ParallelEnv):
         """Global state (``state_space``, ``obs_dtype``): the robot's 9 own features (world
         frame), then every human's :data:`STATE_HUMAN_FEATURES` (noise-free)."""
         s = self.core.state
-        own = np.concatenate([s.position[0], s.velocity[0], s.goal[0], s.radius[0][:, None],
-                              s.v_max[0][:, None], s.heading[0][:, None],
-                              s.angular_velocity[0][:, None]], axis=1)
+        own = np.concatenate(
+            [
+                s.position[0],
+                s.velocity[0],
+                s.goal[0],
+                s.radius[0][:, None],
+                s.v_max[0][:, None],
+                s.heading[0][:, None],
+                s.angular_velocity[0][:, None],
+            ],
+            axis=1,
+        )
         if not self._has_robot:  # humans-only mode: the humans' features alone
             return own.ravel().astype(self._dtype)
         robot, _ = self.core.robot_observation(noisy=False)
@@ -284,11 +312,15 @@ class SocialNavParallelEnv(ParallelEnv):
 
         core = self.core
         layout = core.layouts[0]
-        frame = render_frame(core.robot.position[0],
-                             float(core.robot.radius[0]) if self._has_robot else 0.0,
-                             core.state.position[0], core.state.radius[0], core.robot_goal[0],
-                             obstacles=layout.obstacles if layout is not None else None,
-                             time=float(core.time[0]))
+        frame = render_frame(
+            core.robot.position[0],
+            float(core.robot.radius[0]) if self._has_robot else 0.0,
+            core.state.position[0],
+            core.state.radius[0],
+            core.robot_goal[0],
+            obstacles=layout.obstacles if layout is not None else None,
+            time=float(core.time[0]),
+        )
         if self.render_mode == "rgb_array":
             return frame
         self._show(frame)
@@ -298,8 +330,9 @@ class SocialNavParallelEnv(ParallelEnv):
         try:
             import pygame
         except ImportError:
-            raise ImportError("render_mode='human' needs pygame: pip install 'socialzoo[render]'"
-                              ) from None
+            raise ImportError(
+                "render_mode='human' needs pygame: pip install 'socialzoo[render]'"
+            ) from None
         if self._window is None:
             pygame.init()
             self._window = pygame.display.set_mode(frame.shape[1::-1])

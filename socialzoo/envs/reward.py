@@ -22,8 +22,16 @@ import numpy as np
 
 from socialzoo.envs.kernels import COLLISION, NONE, SUCCESS, TIMEOUT, step_outcome
 
-__all__ = ["COLLISION", "NONE", "OUTCOME_NAMES", "SUCCESS", "TIMEOUT", "closest_approach",
-           "lookahead_min_distance", "step_reward"]
+__all__ = [
+    "COLLISION",
+    "NONE",
+    "OUTCOME_NAMES",
+    "SUCCESS",
+    "TIMEOUT",
+    "closest_approach",
+    "lookahead_min_distance",
+    "step_reward",
+]
 
 OUTCOME_NAMES = {NONE: "running", SUCCESS: "success", COLLISION: "collision", TIMEOUT: "timeout"}
 
@@ -33,17 +41,23 @@ def closest_approach(rel_position: np.ndarray, rel_velocity: np.ndarray, dt: flo
     end = rel_position + rel_velocity * dt
     seg = end - rel_position
     length2 = np.sum(seg * seg, axis=-1)
-    s = np.where(length2 > 0, -np.sum(rel_position * seg, axis=-1) / np.where(
-        length2 > 0, length2, 1.0), 0.0)
+    s = np.where(
+        length2 > 0, -np.sum(rel_position * seg, axis=-1) / np.where(length2 > 0, length2, 1.0), 0.0
+    )
     s = np.clip(s, 0.0, 1.0)
     closest = rel_position + s[..., None] * seg
     return np.linalg.norm(closest, axis=-1)
 
 
-def lookahead_min_distance(robot_position: np.ndarray, robot_velocity: np.ndarray,
-                           human_position: np.ndarray, human_velocity: np.ndarray,
-                           human_radius: np.ndarray, robot_radius: np.ndarray,
-                           dt: float) -> np.ndarray:
+def lookahead_min_distance(
+    robot_position: np.ndarray,
+    robot_velocity: np.ndarray,
+    human_position: np.ndarray,
+    human_velocity: np.ndarray,
+    human_radius: np.ndarray,
+    robot_radius: np.ndarray,
+    dt: float,
+) -> np.ndarray:
     """[B] closest surface distance over the next ``dt`` s at constant velocities (+inf, N=0)."""
     if human_position.shape[1] == 0:
         return np.full(robot_position.shape[0], np.inf)
@@ -53,18 +67,34 @@ def lookahead_min_distance(robot_position: np.ndarray, robot_velocity: np.ndarra
     return surface.min(axis=1)
 
 
-def step_reward(min_distance: np.ndarray, reached_goal: np.ndarray, timed_out: np.ndarray,
-                collided: np.ndarray, *, success_reward: float, collision_penalty: float,
-                discomfort_dist: float, discomfort_factor: float, robot_step: float,
-                timeout_overrides: bool) -> tuple[np.ndarray, np.ndarray]:
+def step_reward(
+    min_distance: np.ndarray,
+    reached_goal: np.ndarray,
+    timed_out: np.ndarray,
+    collided: np.ndarray,
+    *,
+    success_reward: float,
+    collision_penalty: float,
+    discomfort_dist: float,
+    discomfort_factor: float,
+    robot_step: float,
+    timeout_overrides: bool,
+) -> tuple[np.ndarray, np.ndarray]:
     """Reward [B] and outcome code [B] (NONE/SUCCESS/COLLISION/TIMEOUT) of one step.
 
     ``timeout_overrides``: the lookahead mode's rule (a timeout step gets reward 0 and
     ends before collision or success are looked at); in the substeps mode a timeout only
     truncates and collision/success/discomfort still apply.
     """
-    return step_outcome(np.asarray(min_distance, dtype=np.float64),
-                        np.asarray(reached_goal, dtype=np.bool_),
-                        np.asarray(timed_out, dtype=np.bool_), np.asarray(collided, dtype=np.bool_),
-                        float(success_reward), float(collision_penalty), float(discomfort_dist),
-                        float(discomfort_factor), float(robot_step), bool(timeout_overrides))
+    return step_outcome(
+        np.asarray(min_distance, dtype=np.float64),
+        np.asarray(reached_goal, dtype=np.bool_),
+        np.asarray(timed_out, dtype=np.bool_),
+        np.asarray(collided, dtype=np.bool_),
+        float(success_reward),
+        float(collision_penalty),
+        float(discomfort_dist),
+        float(discomfort_factor),
+        float(robot_step),
+        bool(timeout_overrides),
+    )

@@ -29,8 +29,9 @@ def clip_norm(velocity: np.ndarray, v_max: float | np.ndarray) -> np.ndarray:
     return velocity * scale
 
 
-def unicycle_velocity(heading: np.ndarray, action: np.ndarray, v_max: float,
-                      omega_max: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def unicycle_velocity(
+    heading: np.ndarray, action: np.ndarray, v_max: float, omega_max: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """CrowdNav-style unicycle step: turn first, then move straight for ``dt`` s.
 
     Args:

@@ -33,7 +33,8 @@ class ObstacleRows:
                 f"scenario {scenario!r} declares {k} static obstacle(s) "
                 f"(obstacle_count()) but its layout holds {len(packed)}: the robot observes "
                 "one row per obstacle, so the count must be the same in every episode "
-                "(override Scenario.obstacle_count, or set robot_sees_obstacles=False)")
+                "(override Scenario.obstacle_count, or set robot_sees_obstacles=False)"
+            )
         rows = self.rows[index]
         rows[:] = 0.0
         discs = packed.circles.shape[0]
@@ -52,8 +53,9 @@ class ObstacleRows:
         return rows
 
 
-def robot_obstacle_hits(obstacles: list[PackedObstacles], start: np.ndarray, end: np.ndarray,
-                        radius: np.ndarray) -> np.ndarray | None:
+def robot_obstacle_hits(
+    obstacles: list[PackedObstacles], start: np.ndarray, end: np.ndarray, radius: np.ndarray
+) -> np.ndarray | None:
     """[B] whether each robot's straight path from ``start`` to ``end`` ([B, 2] m; radius
     [B] m) touched a static obstacle of its episode (None when no episode has obstacles)."""
     if all(len(packed) == 0 for packed in obstacles):
@@ -89,14 +91,20 @@ def _points_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
 def _segment_segment_distance(a: np.ndarray, b: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Distance (m) between the segment ab and each edge row (cx, cy, dx, dy) of [E, 4]."""
     c, d = edges[:, :2], edges[:, 2:]
-    dist = np.minimum.reduce([
-        _points_segments_distance(c, a, b), _points_segments_distance(d, a, b),
-        _points_segments_distance(a, c, d), _points_segments_distance(b, c, d),
-    ])
+    dist = np.minimum.reduce(
+        [
+            _points_segments_distance(c, a, b),
+            _points_segments_distance(d, a, b),
+            _points_segments_distance(a, c, d),
+            _points_segments_distance(b, c, d),
+        ]
+    )
 
     def side(p, q, r):
-        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
-                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+        return np.sign(
+            (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+            - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+        )
 
     crosses = (side(a, b, c) * side(a, b, d) < 0) & (side(c, d, a) * side(c, d, b) < 0)
     return np.where(crosses, 0.0, dist)

@@ -24,8 +24,9 @@ def _box(shape: tuple[int, ...], dtype: np.dtype) -> spaces.Box:
 def robot_observation_space(cfg: EnvConfig) -> spaces.Box:
     """The robot's flat observation ``[9 + 7(N + K)]``, K = ``cfg.n_obstacle_rows``
     (:mod:`socialzoo.envs.observations`)."""
-    return _box((robot_observation_size(cfg.n_humans, cfg.n_obstacle_rows),),
-                np.dtype(cfg.obs_dtype))
+    return _box(
+        (robot_observation_size(cfg.n_humans, cfg.n_obstacle_rows),), np.dtype(cfg.obs_dtype)
+    )
 
 
 def human_observation_space(cfg: EnvConfig) -> spaces.Box:
@@ -39,8 +40,11 @@ def robot_action_space(cfg: EnvConfig) -> spaces.Space:
         return spaces.Discrete(N_DISCRETE_ACTIONS)
     v = cfg.robot_v_max
     if cfg.robot_kinematics == "unicycle":
-        return spaces.Box(np.array([-v, -cfg.robot_omega_max], np.float32),
-                          np.array([v, cfg.robot_omega_max], np.float32), dtype=np.float32)
+        return spaces.Box(
+            np.array([-v, -cfg.robot_omega_max], np.float32),
+            np.array([v, cfg.robot_omega_max], np.float32),
+            dtype=np.float32,
+        )
     return spaces.Box(-v, v, shape=(2,), dtype=np.float32)
 
 
@@ -59,8 +63,9 @@ def check_robot_action(cfg: EnvConfig, action: object) -> np.ndarray:
     if cfg.action_type == "discrete":
         value = np.asarray(action)
         if value.shape not in ((), (1,)) or not np.issubdtype(value.dtype, np.integer):
-            raise ValueError(f"robot action must be an integer in [0, {N_DISCRETE_ACTIONS}), "
-                             f"got {action!r}")
+            raise ValueError(
+                f"robot action must be an integer in [0, {N_DISCRETE_ACTIONS}), got {action!r}"
+            )
         index = int(value.reshape(()))
         if not 0 <= index < N_DISCRETE_ACTIONS:
             raise ValueError(f"robot action {index} is out of range [0, {N_DISCRETE_ACTIONS})")
@@ -76,8 +81,9 @@ def check_vector_action(agent: str, action: object) -> np.ndarray:
     try:
         value = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"action of {agent!r} must be a numeric array of shape (2,), "
-                         f"got {action!r}") from None
+        raise ValueError(
+            f"action of {agent!r} must be a numeric array of shape (2,), got {action!r}"
+        ) from None
     if value.shape != (2,):
         raise ValueError(f"action of {agent!r} must have shape (2,), got shape {value.shape}")
     x, y = value.tolist()  # Python floats: cheaper to test than numpy scalars

@@ -34,8 +34,14 @@ from socialzoo.envs.torchrl_slots import CoreSlotsEnv
 class SocialNavBatchEnv(CoreSlotsEnv):
     """B independent social-navigation episodes for the robot, crowd scripted."""
 
-    def __init__(self, config: EnvConfig | None = None, batch_size: int = 8, seed: int = 0,
-                 device: str | torch.device = "cpu", **options) -> None:
+    def __init__(
+        self,
+        config: EnvConfig | None = None,
+        batch_size: int = 8,
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+        **options,
+    ) -> None:
         """``config`` or keyword env options (:class:`EnvConfig`'s), ``batch_size`` B
         episodes, slot b first seeded ``seed + b``; ``device``: where the tensors go
         (ValueError naming a malformed value, or CUDA where there is none)."""
@@ -43,8 +49,10 @@ class SocialNavBatchEnv(CoreSlotsEnv):
 
         device = resolve_device(device)
         if config is not None and options:
-            raise ValueError(f"pass either an EnvConfig or keyword env options, not both "
-                             f"(got an EnvConfig and {sorted(options)})")
+            raise ValueError(
+                f"pass either an EnvConfig or keyword env options, not both "
+                f"(got an EnvConfig and {sorted(options)})"
+            )
         config = config if config is not None else EnvConfig.from_kwargs(**options)
         super().__init__(batch_size=torch.Size([batch_size]), device=device)
         self.config = config
@@ -52,8 +60,9 @@ class SocialNavBatchEnv(CoreSlotsEnv):
         b, n = batch_size, config.n_humans
         self.observation_spec = Composite(
             robot=Unbounded(shape=(b, len(ROBOT_FEATURES)), dtype=torch.float32),
-            humans=Unbounded(shape=(b, n + self.core.n_obstacle_rows, len(AGENT_FEATURES)),
-                             dtype=torch.float32),
+            humans=Unbounded(
+                shape=(b, n + self.core.n_obstacle_rows, len(AGENT_FEATURES)), dtype=torch.float32
+            ),
             min_distance=Unbounded(shape=(b, 1), dtype=torch.float32),
             outcome=Unbounded(shape=(b, 1), dtype=torch.int64),
             shape=(b,),
@@ -64,12 +73,13 @@ class SocialNavBatchEnv(CoreSlotsEnv):
             v = config.robot_v_max
             high = [v, config.robot_omega_max] if config.robot_kinematics == "unicycle" else [v, v]
             high_t = torch.tensor(high, dtype=torch.float32).expand(b, 2)
-            self.action_spec = Bounded(low=-high_t, high=high_t, shape=(b, 2),
-                                       dtype=torch.float32)
+            self.action_spec = Bounded(low=-high_t, high=high_t, shape=(b, 2), dtype=torch.float32)
         self.reward_spec = Unbounded(shape=(b, 1), dtype=torch.float32)
         self.done_spec = Composite(
-            **{key: Categorical(2, shape=(b, 1), dtype=torch.bool)
-               for key in ("done", "terminated", "truncated")},
+            **{
+                key: Categorical(2, shape=(b, 1), dtype=torch.bool)
+                for key in ("done", "terminated", "truncated")
+            },
             shape=(b,),
         )
         self._pending_seeds: list[int | None] = [None] * b
@@ -95,9 +105,11 @@ class SocialNavBatchEnv(CoreSlotsEnv):
         self._reset_slots(tensordict)
         done = torch.zeros(b, 1, dtype=torch.bool)
         obs = self._observation(np.zeros(b, np.int64), np.full(b, np.inf))
-        return TensorDict({**obs, "done": done, "terminated": done.clone(),
-                           "truncated": done.clone()}, batch_size=self.batch_size,
-                          device=self.device)
+        return TensorDict(
+            {**obs, "done": done, "terminated": done.clone(), "truncated": done.clone()},
+            batch_size=self.batch_size,
+            device=self.device,
+        )
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().cpu().numpy()
@@ -106,8 +118,14 @@ class SocialNavBatchEnv(CoreSlotsEnv):
         result = self.core.step(action)
         terminated = torch.as_tensor(result.terminated).unsqueeze(-1)
         truncated = torch.as_tensor(result.truncated).unsqueeze(-1)
-        return TensorDict({
-            **self._observation(result.outcome, result.min_distance),
-            "reward": torch.as_tensor(result.reward, dtype=torch.float32).unsqueeze(-1),
-            "done": terminated | truncated, "terminated": terminated, "truncated": truncated,
-        }, batch_size=self.batch_size, device=self.device)
+        return TensorDict(
+            {
+                **self._observation(result.outcome, result.min_distance),
+                "reward": torch.as_tensor(result.reward, dtype=torch.float32).unsqueeze(-1),
+                "done": terminated | truncated,
+                "terminated": terminated,
+                "truncated": truncated,
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )

@@ -44,13 +44,20 @@ from socialzoo.envs.torchrl_slots import CoreSlotsEnv
 class HumanGroupEnv(CoreSlotsEnv):
     """B independent crowds whose humans are the agents of the ``human`` group."""
 
-    def __init__(self, config: EnvConfig, batch_size: int = 16, seed: int = 0,
-                 n_neighbors: int = 4, robot_policy=None) -> None:
+    def __init__(
+        self,
+        config: EnvConfig,
+        batch_size: int = 16,
+        seed: int = 0,
+        n_neighbors: int = 4,
+        robot_policy=None,
+    ) -> None:
         if config.n_humans < 1:
             raise ValueError(f"the human group needs n_humans >= 1, got {config.n_humans}")
         if config.robot and robot_policy is None:
-            raise ValueError("config.robot is True: pass robot_policy (a RobotPolicy) or use "
-                             "robot=False")
+            raise ValueError(
+                "config.robot is True: pass robot_policy (a RobotPolicy) or use robot=False"
+            )
         if robot_policy is not None and not config.robot:
             raise ValueError("robot_policy given but config.robot is False (no robot)")
         if isinstance(n_neighbors, bool) or not isinstance(n_neighbors, int) or n_neighbors < 1:
@@ -63,23 +70,32 @@ class HumanGroupEnv(CoreSlotsEnv):
         b, n, d = batch_size, config.n_humans, observation_dim(n_neighbors)
         self.n_agents = n
         self.observation_spec = Composite(
-            human=Composite(observation=Unbounded(shape=(b, n, d), dtype=torch.float32),
-                            success=Unbounded(shape=(b, n, 1), dtype=torch.float32),
-                            arrived=Unbounded(shape=(b, n, 1), dtype=torch.float32),
-                            shape=(b, n)),
-            shape=(b,))
+            human=Composite(
+                observation=Unbounded(shape=(b, n, d), dtype=torch.float32),
+                success=Unbounded(shape=(b, n, 1), dtype=torch.float32),
+                arrived=Unbounded(shape=(b, n, 1), dtype=torch.float32),
+                shape=(b, n),
+            ),
+            shape=(b,),
+        )
         self.action_spec = Composite(
-            human=Composite(action=Bounded(low=-1.0, high=1.0, shape=(b, n, ACTION_DIM),
-                                           dtype=torch.float32), shape=(b, n)),
-            shape=(b,))
+            human=Composite(
+                action=Bounded(low=-1.0, high=1.0, shape=(b, n, ACTION_DIM), dtype=torch.float32),
+                shape=(b, n),
+            ),
+            shape=(b,),
+        )
         self.reward_spec = Composite(
-            human=Composite(reward=Unbounded(shape=(b, n, 1), dtype=torch.float32),
-                            shape=(b, n)),
-            shape=(b,))
+            human=Composite(reward=Unbounded(shape=(b, n, 1), dtype=torch.float32), shape=(b, n)),
+            shape=(b,),
+        )
         self.done_spec = Composite(
-            **{key: Categorical(2, shape=(b, 1), dtype=torch.bool)
-               for key in ("done", "terminated", "truncated")},
-            shape=(b,))
+            **{
+                key: Categorical(2, shape=(b, 1), dtype=torch.bool)
+                for key in ("done", "terminated", "truncated")
+            },
+            shape=(b,),
+        )
         self._given = np.ones((b, n), dtype=bool)
         self._pending_seeds: list[int | None] = [None] * b
         self._set_seed(seed)
@@ -87,8 +103,9 @@ class HumanGroupEnv(CoreSlotsEnv):
     def _human_obs(self) -> tuple[torch.Tensor, torch.Tensor]:
         own, seen_robot, others = self.core.human_observation(dtype=np.float32)
         own_t = torch.from_numpy(own)
-        feats = goal_frame_features(own_t, torch.from_numpy(seen_robot),
-                                    torch.from_numpy(others), self.n_neighbors)
+        feats = goal_frame_features(
+            own_t, torch.from_numpy(seen_robot), torch.from_numpy(others), self.n_neighbors
+        )
         return own_t, feats
 
     def _group(self, feats: torch.Tensor) -> dict:
@@ -105,16 +122,23 @@ class HumanGroupEnv(CoreSlotsEnv):
         _, feats = self._human_obs()
         self._own = None
         done = torch.zeros(b, 1, dtype=torch.bool)
-        return TensorDict({"human": TensorDict(self._group(feats), batch_size=(b, self.n_agents)),
-                           "done": done, "terminated": done.clone(), "truncated": done.clone()},
-                          batch_size=self.batch_size)
+        return TensorDict(
+            {
+                "human": TensorDict(self._group(feats), batch_size=(b, self.n_agents)),
+                "done": done,
+                "terminated": done.clone(),
+                "truncated": done.clone(),
+            },
+            batch_size=self.batch_size,
+        )
 
     def _robot_actions(self) -> np.ndarray | None:
         if self.robot_policy is None:
             return None
         robot, humans = self.core.robot_observation(dtype=np.float32)
-        return np.asarray(self.robot_policy.act_batch(robot, humans, core=self.core),
-                          dtype=np.float64)
+        return np.asarray(
+            self.robot_policy.act_batch(robot, humans, core=self.core), dtype=np.float64
+        )
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get(("human", "action")).detach().float()
@@ -129,6 +153,12 @@ class HumanGroupEnv(CoreSlotsEnv):
         truncated = torch.as_tensor(result.truncated).reshape(b, 1)
         group = self._group(feats)
         group["reward"] = torch.as_tensor(result.human_reward, dtype=torch.float32).unsqueeze(-1)
-        return TensorDict({"human": TensorDict(group, batch_size=(b, self.n_agents)),
-                           "done": terminated | truncated, "terminated": terminated,
-                           "truncated": truncated}, batch_size=self.batch_size)
+        return TensorDict(
+            {
+                "human": TensorDict(group, batch_size=(b, self.n_agents)),
+                "done": terminated | truncated,
+                "terminated": terminated,
+                "truncated": truncated,
+            },
+            batch_size=self.batch_size,
+        )

@@ -52,8 +52,12 @@ FORMAT_VERSION = 1
 
 def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any]) -> None:
     """Write ``payload`` (completed with the format fields) atomically."""
-    full = {"format": FORMAT, "format_version": FORMAT_VERSION,
-            "observation_layout": OBSERVATION_LAYOUT, **payload}
+    full = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "observation_layout": OBSERVATION_LAYOUT,
+        **payload,
+    }
     buffer = io.BytesIO()
     torch.save(full, buffer)
     atomic_write_bytes(path, buffer.getvalue())
@@ -66,8 +70,10 @@ def load_checkpoint(path: str | os.PathLike, verify_weights: bool = True) -> dic
     what kind of policy the file holds."""
     path = Path(path)
     if path.is_dir():
-        raise ValueError(f"checkpoint {str(path)!r} is a directory, not a checkpoint file "
-                         f"(e.g. {str(path / 'checkpoints' / 'best.pt')!r})")
+        raise ValueError(
+            f"checkpoint {str(path)!r} is a directory, not a checkpoint file "
+            f"(e.g. {str(path / 'checkpoints' / 'best.pt')!r})"
+        )
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {str(path)!r} does not exist")
     _check_archive(path)
@@ -76,13 +82,17 @@ def load_checkpoint(path: str | os.PathLike, verify_weights: bool = True) -> dic
     except Exception as exc:  # not a torch file, or unsafe content
         raise ValueError(f"{str(path)!r} is not a socialzoo checkpoint: {exc}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise ValueError(f"{str(path)!r} is not a socialzoo value-policy checkpoint "
-                         f"(format {data.get('format') if isinstance(data, dict) else None!r}, "
-                         f"expected {FORMAT!r})")
+        raise ValueError(
+            f"{str(path)!r} is not a socialzoo value-policy checkpoint "
+            f"(format {data.get('format') if isinstance(data, dict) else None!r}, "
+            f"expected {FORMAT!r})"
+        )
     version = data.get("format_version")
     if version != FORMAT_VERSION:
-        raise ValueError(f"checkpoint {str(path)!r} has format version {version!r}; this "
-                         f"socialzoo reads version {FORMAT_VERSION}")
+        raise ValueError(
+            f"checkpoint {str(path)!r} has format version {version!r}; this "
+            f"socialzoo reads version {FORMAT_VERSION}"
+        )
     check_layout(data.get("observation_layout"), f"checkpoint {str(path)!r}")
     if verify_weights:
         check_weights(data, f"checkpoint {str(path)!r}")
@@ -99,8 +109,9 @@ def _check_archive(path: Path) -> None:
     except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
         raise ValueError(f"checkpoint {str(path)!r} is damaged: {exc}") from None
     if bad is not None:
-        raise ValueError(f"checkpoint {str(path)!r} is damaged: record {bad!r} fails its "
-                         f"CRC-32 check")
+        raise ValueError(
+            f"checkpoint {str(path)!r} is damaged: record {bad!r} fails its CRC-32 check"
+        )
 
 
 def check_weights(data: dict[str, Any], label: str = "checkpoint") -> None:
@@ -115,8 +126,10 @@ def check_weights(data: dict[str, Any], label: str = "checkpoint") -> None:
             raise ValueError(f"{label}: weight {name!r} is not a tensor ({type(tensor).__name__})")
         if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
             bad = int((~torch.isfinite(tensor)).sum())
-            raise ValueError(f"{label}: weight {name!r} holds {bad} non-finite value(s) "
-                             f"(NaN / inf): the run that wrote it diverged")
+            raise ValueError(
+                f"{label}: weight {name!r} holds {bad} non-finite value(s) "
+                f"(NaN / inf): the run that wrote it diverged"
+            )
     spec = data.get("network")
     try:
         net = build_network(spec) if isinstance(spec, dict) else None
@@ -128,12 +141,22 @@ def check_weights(data: dict[str, Any], label: str = "checkpoint") -> None:
     found = {k: tuple(v.shape) for k, v in weights.items()}
     missing = sorted(set(expected) - set(found))
     extra = sorted(set(found) - set(expected))
-    wrong = [f"{k}: {found[k]}, the network has {expected[k]}" for k in sorted(expected)
-             if k in found and found[k] != expected[k]]
+    wrong = [
+        f"{k}: {found[k]}, the network has {expected[k]}"
+        for k in sorted(expected)
+        if k in found and found[k] != expected[k]
+    ]
     if missing or extra or wrong:
-        raise ValueError(f"{label}: its weights do not fit its network {spec}: "
-                         + "; ".join([*([f"missing {missing}"] if missing else []),
-                                      *([f"unexpected {extra}"] if extra else []), *wrong]))
+        raise ValueError(
+            f"{label}: its weights do not fit its network {spec}: "
+            + "; ".join(
+                [
+                    *([f"missing {missing}"] if missing else []),
+                    *([f"unexpected {extra}"] if extra else []),
+                    *wrong,
+                ]
+            )
+        )
 
 
 def network_from_checkpoint(data: dict[str, Any]) -> torch.nn.Module:

@@ -33,14 +33,22 @@ from socialzoo.networks.registry import register_network
 POLICY = "learned_human"
 
 
-def crowd_mlp(n_in: int, n_out: int, n_agents: int, hidden: Sequence[int], centralized: bool
-         ) -> MultiAgentMLP:
+def crowd_mlp(
+    n_in: int, n_out: int, n_agents: int, hidden: Sequence[int], centralized: bool
+) -> MultiAgentMLP:
     hidden = [int(h) for h in hidden]
     if not hidden or any(h < 1 for h in hidden):
         raise ValueError(f"hidden must be a non-empty list of widths >= 1, got {hidden!r}")
-    return MultiAgentMLP(n_agent_inputs=n_in, n_agent_outputs=n_out, n_agents=n_agents,
-                         centralized=centralized, share_params=True, depth=len(hidden),
-                         num_cells=hidden, activation_class=nn.Tanh)
+    return MultiAgentMLP(
+        n_agent_inputs=n_in,
+        n_agent_outputs=n_out,
+        n_agents=n_agents,
+        centralized=centralized,
+        share_params=True,
+        depth=len(hidden),
+        num_cells=hidden,
+        activation_class=nn.Tanh,
+    )
 
 
 def actor_network(n_agents: int, n_neighbors: int, hidden: Sequence[int]) -> MultiAgentMLP:
@@ -49,8 +57,7 @@ def actor_network(n_agents: int, n_neighbors: int, hidden: Sequence[int]) -> Mul
 
 
 @register_network(POLICY)
-def _checkpoint_actor(n_neighbors: int, hidden: Sequence[int], n_agents: int = 1
-                      ) -> MultiAgentMLP:
+def _checkpoint_actor(n_neighbors: int, hidden: Sequence[int], n_agents: int = 1) -> MultiAgentMLP:
     """The actor MLP a learned-crowd checkpoint's weights fit (parameters are shared, so
     ``n_agents`` does not change them)."""
     return actor_network(1, n_neighbors, hidden)
@@ -70,20 +77,34 @@ class DeterministicActor(nn.Module):
         return torch.tanh(out[..., :ACTION_DIM])
 
 
-def save_human_checkpoint(path: str | os.PathLike, actor_weights: dict[str, torch.Tensor],
-                          *, n_neighbors: int, hidden: Sequence[int], n_agents: int,
-                          payload: dict[str, Any]) -> None:
+def save_human_checkpoint(
+    path: str | os.PathLike,
+    actor_weights: dict[str, torch.Tensor],
+    *,
+    n_neighbors: int,
+    hidden: Sequence[int],
+    n_agents: int,
+    payload: dict[str, Any],
+) -> None:
     """Write a learned-human checkpoint (``policy="learned_human"``). ``actor_weights`` is
     the state dict of the actor's ``MultiAgentMLP``."""
-    save_checkpoint(path, {
-        "policy": POLICY,
-        "network": {"kind": POLICY, "dims": {"n_neighbors": int(n_neighbors),
-                                             "hidden": [int(h) for h in hidden],
-                                             "n_agents": int(n_agents)}},
-        "human_observation_layout": observation_layout(n_neighbors),
-        "weights": {k: v.detach().cpu().clone() for k, v in actor_weights.items()},
-        **payload,
-    })
+    save_checkpoint(
+        path,
+        {
+            "policy": POLICY,
+            "network": {
+                "kind": POLICY,
+                "dims": {
+                    "n_neighbors": int(n_neighbors),
+                    "hidden": [int(h) for h in hidden],
+                    "n_agents": int(n_agents),
+                },
+            },
+            "human_observation_layout": observation_layout(n_neighbors),
+            "weights": {k: v.detach().cpu().clone() for k, v in actor_weights.items()},
+            **payload,
+        },
+    )
 
 
 def load_human_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
@@ -91,15 +112,19 @@ def load_human_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
     trained for another feature layout (naming the difference)."""
     data = load_checkpoint(path, verify_weights=False)
     if data.get("policy") != POLICY:
-        raise ValueError(f"checkpoint {str(path)!r} holds policy {data.get('policy')!r}, not a "
-                         f"learned crowd ({POLICY!r}: train.py +experiment=learned_humans)")
+        raise ValueError(
+            f"checkpoint {str(path)!r} holds policy {data.get('policy')!r}, not a "
+            f"learned crowd ({POLICY!r}: train.py +experiment=learned_humans)"
+        )
     layout = data.get("human_observation_layout") or {}
     dims = (data.get("network") or {}).get("dims") or {}
     expected = observation_layout(int(dims.get("n_neighbors", -1)))
     if layout != expected or layout.get("features") != FEATURE_VERSION:
-        raise ValueError(f"checkpoint {str(path)!r} was trained for human observation layout "
-                         f"{layout!r}; this socialzoo reads {FEATURE_VERSION!r} layouts like "
-                         f"{expected!r}")
+        raise ValueError(
+            f"checkpoint {str(path)!r} was trained for human observation layout "
+            f"{layout!r}; this socialzoo reads {FEATURE_VERSION!r} layouts like "
+            f"{expected!r}"
+        )
     check_weights(data, f"checkpoint {str(path)!r}")
     return data
 
@@ -111,6 +136,7 @@ def actor_from_checkpoint(data: dict[str, Any]) -> tuple[DeterministicActor, int
     try:
         net.load_state_dict(data["weights"])
     except RuntimeError as exc:
-        raise ValueError(f"learned-human checkpoint weights do not fit its network {dims}: "
-                         f"{exc}") from None
+        raise ValueError(
+            f"learned-human checkpoint weights do not fit its network {dims}: {exc}"
+        ) from None
     return DeterministicActor(net).eval(), int(dims["n_neighbors"])

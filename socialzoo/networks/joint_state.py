@@ -42,10 +42,16 @@ _R = {name: i for i, name in enumerate(ROBOT_FEATURES)}
 _H = {name: i for i, name in enumerate(AGENT_FEATURES)}
 
 
-def rotated_joint_state(robot_position: torch.Tensor, robot_velocity: torch.Tensor,
-                        goal: torch.Tensor, robot_radius: torch.Tensor, v_max: torch.Tensor,
-                        human_position: torch.Tensor, human_velocity: torch.Tensor,
-                        human_radius: torch.Tensor) -> torch.Tensor:
+def rotated_joint_state(
+    robot_position: torch.Tensor,
+    robot_velocity: torch.Tensor,
+    goal: torch.Tensor,
+    robot_radius: torch.Tensor,
+    v_max: torch.Tensor,
+    human_position: torch.Tensor,
+    human_velocity: torch.Tensor,
+    human_radius: torch.Tensor,
+) -> torch.Tensor:
     """Joint states [..., N, 13] from world-frame quantities (broadcasting leading dims).
 
     Args:
@@ -61,20 +67,35 @@ def rotated_joint_state(robot_position: torch.Tensor, robot_velocity: torch.Tens
     cos = torch.where(d_goal > 0, offset[..., 0] / safe, torch.ones_like(d_goal))
     sin = torch.where(d_goal > 0, offset[..., 1] / safe, torch.zeros_like(d_goal))
     vx, vy = robot_velocity[..., 0], robot_velocity[..., 1]
-    robot = torch.stack([d_goal, v_max.expand_as(d_goal), torch.zeros_like(d_goal),
-                         robot_radius.expand_as(d_goal), vx * cos + vy * sin,
-                         vy * cos - vx * sin], dim=-1)
+    robot = torch.stack(
+        [
+            d_goal,
+            v_max.expand_as(d_goal),
+            torch.zeros_like(d_goal),
+            robot_radius.expand_as(d_goal),
+            vx * cos + vy * sin,
+            vy * cos - vx * sin,
+        ],
+        dim=-1,
+    )
     c, s = cos[..., None], sin[..., None]
     rel = human_position - robot_position[..., None, :]
     rx, ry = rel[..., 0], rel[..., 1]
     hvx, hvy = human_velocity[..., 0], human_velocity[..., 1]
     shape = torch.broadcast_shapes(rx.shape, human_radius.shape)
     r_h = human_radius.expand(shape)
-    human = torch.stack([
-        rx * c + ry * s, ry * c - rx * s, hvx * c + hvy * s, hvy * c - hvx * s, r_h,
-        torch.linalg.vector_norm(rel, dim=-1).expand(shape),
-        robot_radius[..., None] + r_h,
-    ], dim=-1)
+    human = torch.stack(
+        [
+            rx * c + ry * s,
+            ry * c - rx * s,
+            hvx * c + hvy * s,
+            hvy * c - hvx * s,
+            r_h,
+            torch.linalg.vector_norm(rel, dim=-1).expand(shape),
+            robot_radius[..., None] + r_h,
+        ],
+        dim=-1,
+    )
     robot = robot[..., None, :].expand(*human.shape[:-1], ROBOT_STATE_DIM)
     return torch.cat([robot, human], dim=-1)
 
@@ -83,10 +104,15 @@ def joint_state(robot: torch.Tensor, humans: torch.Tensor) -> torch.Tensor:
     """Joint states [..., N, 13] from observations: robot [..., 9] (``ROBOT_FEATURES``)
     and humans [..., N, 7] (``AGENT_FEATURES``), world frame."""
     return rotated_joint_state(
-        robot[..., _R["px"]:_R["py"] + 1], robot[..., _R["vx"]:_R["vy"] + 1],
-        robot[..., _R["gx"]:_R["gy"] + 1], robot[..., _R["radius"]], robot[..., _R["v_max"]],
-        humans[..., _H["px"]:_H["py"] + 1], humans[..., _H["vx"]:_H["vy"] + 1],
-        humans[..., _H["radius"]])
+        robot[..., _R["px"] : _R["py"] + 1],
+        robot[..., _R["vx"] : _R["vy"] + 1],
+        robot[..., _R["gx"] : _R["gy"] + 1],
+        robot[..., _R["radius"]],
+        robot[..., _R["v_max"]],
+        humans[..., _H["px"] : _H["py"] + 1],
+        humans[..., _H["vx"] : _H["vy"] + 1],
+        humans[..., _H["radius"]],
+    )
 
 
 def check_layout(layout: object, source: str) -> None:
@@ -94,12 +120,14 @@ def check_layout(layout: object, source: str) -> None:
     if layout != OBSERVATION_LAYOUT:
         raise ValueError(
             f"{source} was made for another observation layout: {layout!r}; this socialzoo "
-            f"uses {OBSERVATION_LAYOUT!r}. Retrain with this version.")
+            f"uses {OBSERVATION_LAYOUT!r}. Retrain with this version."
+        )
 
 
 @nb.njit(cache=True)
-def _lookahead_states(position, goal, radius, v_max, actions, dt, human_position,
-                      human_velocity, human_radius, out):
+def _lookahead_states(
+    position, goal, radius, v_max, actions, dt, human_position, human_velocity, human_radius, out
+):
     b_count, a_count = position.shape[0], actions.shape[0]
     n_count = human_position.shape[1]
     for b in range(b_count):
@@ -134,10 +162,17 @@ def _lookahead_states(position, goal, radius, v_max, actions, dt, human_position
                 row[12] = radius[b] + human_radius[b, n]
 
 
-def lookahead_joint_states(robot_position: np.ndarray, goal: np.ndarray, robot_radius: np.ndarray,
-                           v_max: np.ndarray, actions: np.ndarray, dt: float,
-                           human_position: np.ndarray, human_velocity: np.ndarray,
-                           human_radius: np.ndarray) -> torch.Tensor:
+def lookahead_joint_states(
+    robot_position: np.ndarray,
+    goal: np.ndarray,
+    robot_radius: np.ndarray,
+    v_max: np.ndarray,
+    actions: np.ndarray,
+    dt: float,
+    human_position: np.ndarray,
+    human_velocity: np.ndarray,
+    human_radius: np.ndarray,
+) -> torch.Tensor:
     """Joint states [B, A, N, 13] (float32) after each of A holonomic actions [A, 2].
 
     The robot moves to p + a dt with velocity a; the humans are at their (predicted) next
@@ -147,10 +182,16 @@ def lookahead_joint_states(robot_position: np.ndarray, goal: np.ndarray, robot_r
     b, n = human_position.shape[0], human_position.shape[1]
     out = np.empty((b, actions.shape[0], n, JOINT_STATE_DIM), dtype=np.float32)
     f64 = np.float64
-    _lookahead_states(np.ascontiguousarray(robot_position, f64), np.ascontiguousarray(goal, f64),
-                      np.ascontiguousarray(robot_radius, f64), np.ascontiguousarray(v_max, f64),
-                      np.ascontiguousarray(actions, f64), float(dt),
-                      np.ascontiguousarray(human_position, f64),
-                      np.ascontiguousarray(human_velocity, f64),
-                      np.ascontiguousarray(human_radius, f64), out)
+    _lookahead_states(
+        np.ascontiguousarray(robot_position, f64),
+        np.ascontiguousarray(goal, f64),
+        np.ascontiguousarray(robot_radius, f64),
+        np.ascontiguousarray(v_max, f64),
+        np.ascontiguousarray(actions, f64),
+        float(dt),
+        np.ascontiguousarray(human_position, f64),
+        np.ascontiguousarray(human_velocity, f64),
+        np.ascontiguousarray(human_radius, f64),
+        out,
+    )
     return torch.from_numpy(out)

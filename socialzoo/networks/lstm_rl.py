@@ -63,8 +63,9 @@ def padded_joint_state(robot: torch.Tensor, humans: torch.Tensor) -> torch.Tenso
     """
     if humans.shape[-2] >= 1:
         return joint_state(robot, humans)
-    dummy = torch.zeros(*humans.shape[:-2], 1, humans.shape[-1], dtype=humans.dtype,
-                        device=humans.device)
+    dummy = torch.zeros(
+        *humans.shape[:-2], 1, humans.shape[-1], dtype=humans.dtype, device=humans.device
+    )
     state = joint_state(robot, dummy)
     state[..., ROBOT_STATE_DIM:] = 0.0
     return state
@@ -74,19 +75,24 @@ def sort_by_distance(states: torch.Tensor) -> torch.Tensor:
     """Rows of ``states`` [..., N, 13] in decreasing robot-human distance (closest last),
     padding rows (radius 0) after all humans; a stable sort."""
     valid = states[..., RADIUS_INDEX] != 0
-    key = torch.where(valid, states[..., DISTANCE_INDEX],
-                      torch.full_like(states[..., DISTANCE_INDEX], -torch.inf))
+    key = torch.where(
+        valid, states[..., DISTANCE_INDEX], torch.full_like(states[..., DISTANCE_INDEX], -torch.inf)
+    )
     order = torch.argsort(key, dim=-1, descending=True, stable=True)
     return torch.gather(states, -2, order.unsqueeze(-1).expand_as(states))
 
 
 def _check_states(states: torch.Tensor) -> None:
     if states.dim() < 2 or states.shape[-1] != JOINT_STATE_DIM:
-        raise ValueError(f"LSTM-RL takes joint states [..., N, {JOINT_STATE_DIM}], got shape "
-                         f"{tuple(states.shape)}")
+        raise ValueError(
+            f"LSTM-RL takes joint states [..., N, {JOINT_STATE_DIM}], got shape "
+            f"{tuple(states.shape)}"
+        )
     if states.shape[-2] < 1:
-        raise ValueError("LSTM-RL needs N >= 1 rows per state (the robot features live in "
-                         "them): for an empty crowd use padded_joint_state (one padding row)")
+        raise ValueError(
+            "LSTM-RL needs N >= 1 rows per state (the robot features live in "
+            "them): for an empty crowd use padded_joint_state (one padding row)"
+        )
 
 
 def _widths(name: str, dims: Sequence[int]) -> list[int]:
@@ -103,8 +109,7 @@ class LSTMRLTrunk(nn.Module):
     when ``last_relu``, otherwise the last layer is linear).
     """
 
-    def __init__(self, lstm_hidden_dim: int, mlp_dims: Sequence[int],
-                 last_relu: bool) -> None:
+    def __init__(self, lstm_hidden_dim: int, mlp_dims: Sequence[int], last_relu: bool) -> None:
         super().__init__()
         hidden = int(lstm_hidden_dim)
         if hidden < 1:
@@ -127,8 +132,9 @@ class LSTMRLTrunk(nn.Module):
             if not bool(lengths.any()):
                 h = flat.new_zeros(flat.shape[0], self.hidden_dim)
             else:
-                packed = pack_padded_sequence(flat, lengths.clamp(min=1).cpu(),
-                                              batch_first=True, enforce_sorted=False)
+                packed = pack_padded_sequence(
+                    flat, lengths.clamp(min=1).cpu(), batch_first=True, enforce_sorted=False
+                )
                 _, (h, _) = self.lstm(packed)
                 h = h[-1] * (lengths > 0).unsqueeze(-1).to(h.dtype)
         return h.reshape(*lead, self.hidden_dim)
@@ -145,8 +151,9 @@ class LSTMRLValueNet(nn.Module):
 
     kind = "lstm_rl_value"
 
-    def __init__(self, lstm_hidden_dim: int = 50,
-                 mlp_dims: Sequence[int] = (150, 100, 100, 1)) -> None:
+    def __init__(
+        self, lstm_hidden_dim: int = 50, mlp_dims: Sequence[int] = (150, 100, 100, 1)
+    ) -> None:
         super().__init__()
         dims = _widths("mlp_dims", mlp_dims)
         if dims[-1] != 1:
@@ -170,14 +177,21 @@ class LSTMRLActorCritic(nn.Module):
 
     kind = "lstm_rl"
 
-    def __init__(self, lstm_hidden_dim: int = 50, mlp_dims: Sequence[int] = (150, 100, 100),
-                 n_actions: int = N_ACTIONS) -> None:
+    def __init__(
+        self,
+        lstm_hidden_dim: int = 50,
+        mlp_dims: Sequence[int] = (150, 100, 100),
+        n_actions: int = N_ACTIONS,
+    ) -> None:
         super().__init__()
         dims = _widths("mlp_dims", mlp_dims)
         if int(n_actions) < 1:
             raise ValueError(f"lstm_rl n_actions must be >= 1, got {n_actions!r}")
-        self.dims = {"lstm_hidden_dim": int(lstm_hidden_dim), "mlp_dims": dims,
-                     "n_actions": int(n_actions)}
+        self.dims = {
+            "lstm_hidden_dim": int(lstm_hidden_dim),
+            "mlp_dims": dims,
+            "n_actions": int(n_actions),
+        }
         self.n_actions = int(n_actions)
         self.trunk = LSTMRLTrunk(lstm_hidden_dim, dims, last_relu=True)
         self.value_head = nn.Linear(dims[-1], 1)

@@ -36,25 +36,29 @@ from socialzoo.networks.cadrl import mlp
 from socialzoo.networks.joint_state import JOINT_STATE_DIM, ROBOT_STATE_DIM
 from socialzoo.networks.registry import register_network
 
-DEFAULT_DIMS = {"mlp1_dims": (150, 100), "mlp2_dims": (100, 50),
-                "attention_dims": (100, 100, 1), "mlp3_dims": (150, 100, 100, 1)}
+DEFAULT_DIMS = {
+    "mlp1_dims": (150, 100),
+    "mlp2_dims": (100, 50),
+    "attention_dims": (100, 100, 1),
+    "mlp3_dims": (150, 100, 100, 1),
+}
 
 
 @dataclass
 class SARLTrace:
     """Intermediates of one evaluation of B states of N humans (rows R = B·N)."""
 
-    inputs: list[torch.Tensor]      # inputs of the mlp1 layers ([R, 13], then [R, width])
-    embedding: torch.Tensor         # e [R, E] (after ReLU)
-    stacked: torch.Tensor           # [mlp2 first weight; attention W_e] [H2 + A1, E]
-    w_glob: torch.Tensor            # attention W_g [A1, E]
-    pairwise: torch.Tensor          # r = relu(mlp2 first layer) [B, N, H2]
-    embedding_mean: torch.Tensor    # mean_i e_i [B, E]
+    inputs: list[torch.Tensor]  # inputs of the mlp1 layers ([R, 13], then [R, width])
+    embedding: torch.Tensor  # e [R, E] (after ReLU)
+    stacked: torch.Tensor  # [mlp2 first weight; attention W_e] [H2 + A1, E]
+    w_glob: torch.Tensor  # attention W_g [A1, E]
+    pairwise: torch.Tensor  # r = relu(mlp2 first layer) [B, N, H2]
+    embedding_mean: torch.Tensor  # mean_i e_i [B, E]
     att_inputs: list[torch.Tensor]  # inputs of the attention layers after the first
-    alpha: torch.Tensor             # attention weights [B, N]
-    pooled: torch.Tensor            # sum_i alpha_i r_i [B, H2]
-    m_inputs: list[torch.Tensor]    # inputs of the mlp3 layers ([B, 6 + D], ...)
-    value: torch.Tensor             # [B, 1]
+    alpha: torch.Tensor  # attention weights [B, N]
+    pooled: torch.Tensor  # sum_i alpha_i r_i [B, H2]
+    m_inputs: list[torch.Tensor]  # inputs of the mlp3 layers ([B, 6 + D], ...)
+    value: torch.Tensor  # [B, 1]
 
 
 @register_network("sarl")
@@ -63,14 +67,20 @@ class SARLValueNet(nn.Module):
 
     kind = "sarl"
 
-    def __init__(self, mlp1_dims: Sequence[int] = (150, 100), mlp2_dims: Sequence[int] = (100, 50),
-                 attention_dims: Sequence[int] = (100, 100, 1),
-                 mlp3_dims: Sequence[int] = (150, 100, 100, 1)) -> None:
+    def __init__(
+        self,
+        mlp1_dims: Sequence[int] = (150, 100),
+        mlp2_dims: Sequence[int] = (100, 50),
+        attention_dims: Sequence[int] = (100, 100, 1),
+        mlp3_dims: Sequence[int] = (150, 100, 100, 1),
+    ) -> None:
         super().__init__()
-        dims = {"mlp1_dims": [int(d) for d in mlp1_dims],
-                "mlp2_dims": [int(d) for d in mlp2_dims],
-                "attention_dims": [int(d) for d in attention_dims],
-                "mlp3_dims": [int(d) for d in mlp3_dims]}
+        dims = {
+            "mlp1_dims": [int(d) for d in mlp1_dims],
+            "mlp2_dims": [int(d) for d in mlp2_dims],
+            "attention_dims": [int(d) for d in attention_dims],
+            "mlp3_dims": [int(d) for d in mlp3_dims],
+        }
         for key, value in dims.items():
             if not value or min(value) < 1:
                 raise ValueError(f"sarl {key} must be positive widths, got {value}")
@@ -88,8 +98,7 @@ class SARLValueNet(nn.Module):
 
     # -- the literal evaluation order (reference for tests) ------------------------------
 
-    def forward_reference(self, states: torch.Tensor,
-                          return_attention: bool = False):
+    def forward_reference(self, states: torch.Tensor, return_attention: bool = False):
         """The textbook evaluation: values [..., 1] (and weights [..., N])."""
         e = self.mlp1(states)
         h = self.mlp2(e)
@@ -158,8 +167,8 @@ class SARLValueNet(nn.Module):
         first2, hidden = mlp2[0], mlp2[1:-1]
         att0 = attention[0]
         h2, a1 = first2.out_features, att0.out_features
-        w_glob = att0.weight[:, self.embed_dim:]
-        stacked = torch.cat([first2.weight, att0.weight[:, :self.embed_dim]], dim=0)
+        w_glob = att0.weight[:, self.embed_dim :]
+        stacked = torch.cat([first2.weight, att0.weight[:, : self.embed_dim]], dim=0)
         z = torch.mm(e, stacked.t())
         r = (z[:, :h2] + first2.bias).clamp_min_(0)
         for layer in hidden:  # any further per-human layers (none by default)
@@ -182,8 +191,9 @@ class SARLValueNet(nn.Module):
             a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
             m_inputs.append(a)
         value = torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t())
-        return SARLTrace(inputs, e, stacked, w_glob, r3, e_mean, att_inputs, alpha, pooled,
-                         m_inputs, value)
+        return SARLTrace(
+            inputs, e, stacked, w_glob, r3, e_mean, att_inputs, alpha, pooled, m_inputs, value
+        )
 
     def _linears(self, name: str) -> list[nn.Linear]:
         cache = self.__dict__.setdefault("_linear_cache", {})

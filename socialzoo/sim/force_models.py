@@ -33,8 +33,12 @@ def kernel_io(
     key = state.position.shape[:2]  # (B, N)
     neutral = _NEUTRAL_IO.get(key)
     if neutral is None:
-        neutral = (Drive.scripted(*key), RobotState.absent(key[0]), Recorder.empty(),
-                   np.full(key[0], np.inf))
+        neutral = (
+            Drive.scripted(*key),
+            RobotState.absent(key[0]),
+            Recorder.empty(),
+            np.full(key[0], np.inf),
+        )
         _NEUTRAL_IO[key] = neutral
     return (
         neutral[0] if drive is None else drive,
@@ -47,8 +51,15 @@ def kernel_io(
 
 def _force_args(params: dict) -> tuple[float, ...]:
     return (
-        params["mass"], params["tau"], params["A"], params["B"], params["C"], params["D"],
-        params["k1"], params["k2"], params["obstacle_force"] == "mean",
+        params["mass"],
+        params["tau"],
+        params["A"],
+        params["B"],
+        params["C"],
+        params["D"],
+        params["k1"],
+        params["k2"],
+        params["obstacle_force"] == "mean",
     )
 
 
@@ -60,18 +71,47 @@ class SocialForceModel(SteppedModel):
     choices = SFM_CHOICES
     positive = _FORCE_POSITIVE
 
-    def stepper(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
-                recorder=None):
+    def stepper(
+        self,
+        state,
+        n_substeps,
+        dt,
+        obstacles: PackedObstacles,
+        drive=None,
+        robot=None,
+        recorder=None,
+    ):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
         chunks = thread_chunks(state.batch_size)
         kernel = sfm_advance_parallel if chunks > 1 else sfm_advance
         return partial(
-            kernel, chunks, state.position, state.velocity, state.heading, state.angular_velocity,
-            state.goal, state.radius, state.v_max, drive.pref_velocity, drive.given,
-            robot.position, robot.velocity, robot.radius, robot.visible, has_robot,
-            obstacles.circles, obstacles.edges, obstacles.edge_owner, obstacles.polyline_closed,
-            n_substeps, dt, *_force_args(self.params),
-            min_dist, recorder.position, recorder.velocity, recorder.heading,
+            kernel,
+            chunks,
+            state.position,
+            state.velocity,
+            state.heading,
+            state.angular_velocity,
+            state.goal,
+            state.radius,
+            state.v_max,
+            drive.pref_velocity,
+            drive.given,
+            robot.position,
+            robot.velocity,
+            robot.radius,
+            robot.visible,
+            has_robot,
+            obstacles.circles,
+            obstacles.edges,
+            obstacles.edge_owner,
+            obstacles.polyline_closed,
+            n_substeps,
+            dt,
+            *_force_args(self.params),
+            min_dist,
+            recorder.position,
+            recorder.velocity,
+            recorder.heading,
             recorder.angular_velocity,
         ), min_dist
 
@@ -83,22 +123,55 @@ class _HeadedSocialForceModel(SteppedModel):
     has_heading_state = True
     total_force_heading: bool = True
 
-    def stepper(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
-                recorder=None):
+    def stepper(
+        self,
+        state,
+        n_substeps,
+        dt,
+        obstacles: PackedObstacles,
+        drive=None,
+        robot=None,
+        recorder=None,
+    ):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
         p = self.params
         chunks = thread_chunks(state.batch_size)
         kernel = hsfm_advance_parallel if chunks > 1 else hsfm_advance
         return partial(
-            kernel, chunks, state.position, state.velocity, state.heading, state.angular_velocity,
-            state.body_velocity, state.goal, state.radius, state.v_max,
-            drive.pref_velocity, drive.given,
-            robot.position, robot.velocity, robot.radius, robot.visible, has_robot,
-            obstacles.circles, obstacles.edges, obstacles.edge_owner, obstacles.polyline_closed,
-            n_substeps, dt, *_force_args(p),
-            p["k_o"], p["k_d"], p["alpha"], p["k_lambda"], p["inertia_factor"],
+            kernel,
+            chunks,
+            state.position,
+            state.velocity,
+            state.heading,
+            state.angular_velocity,
+            state.body_velocity,
+            state.goal,
+            state.radius,
+            state.v_max,
+            drive.pref_velocity,
+            drive.given,
+            robot.position,
+            robot.velocity,
+            robot.radius,
+            robot.visible,
+            has_robot,
+            obstacles.circles,
+            obstacles.edges,
+            obstacles.edge_owner,
+            obstacles.polyline_closed,
+            n_substeps,
+            dt,
+            *_force_args(p),
+            p["k_o"],
+            p["k_d"],
+            p["alpha"],
+            p["k_lambda"],
+            p["inertia_factor"],
             self.total_force_heading,
-            min_dist, recorder.position, recorder.velocity, recorder.heading,
+            min_dist,
+            recorder.position,
+            recorder.velocity,
+            recorder.heading,
             recorder.angular_velocity,
         ), min_dist
 

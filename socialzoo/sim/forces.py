@@ -111,8 +111,9 @@ def _inside_polygon(px, py, edges, start, stop):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def obstacle_force(px, py, vx, vy, radius, circles, edges, edge_owner, polyline_closed,
-                   a, b, c, d, k1, k2, mean):
+def obstacle_force(
+    px, py, vx, vy, radius, circles, edges, edge_owner, polyline_closed, a, b, c, d, k1, k2, mean
+):
     """Summed (or, with ``mean``, averaged) force (N) of every static obstacle on an agent.
 
     Each circle and each polygon/segment contributes one force, from its closest
@@ -158,8 +159,7 @@ def obstacle_force(px, py, vx, vy, radius, circles, edges, edge_owner, polyline_
         signed = math.sqrt(best_d2)
         if polyline_closed[owner] and _inside_polygon(px, py, edges, start, e):
             signed = -signed
-        gx, gy = _boundary_force(px, py, vx, vy, best_x, best_y, signed, radius,
-                                 a, b, c, d, k1, k2)
+        gx, gy = _boundary_force(px, py, vx, vy, best_x, best_y, signed, radius, a, b, c, d, k1, k2)
         fx += gx
         fy += gy
     if mean and n_obstacles > 0:
@@ -192,13 +192,38 @@ def wrap(angle):
 def pair_buffers(n_batch, n_agents, with_robot):
     """Scratch arrays for :func:`interaction_forces` (one row per evaluated pair)."""
     m = n_batch * (n_agents * (n_agents - 1) // 2 + (n_agents if with_robot else 0))
-    return (np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m),
-            np.empty(m))
+    return (
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
 
 
 @nb.njit(cache=True, error_model="numpy")
-def interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_seen,
-                       has_robot, a, b, c, d, k1, k2, buffers, out, b0, b1):
+def interaction_forces(
+    pos,
+    vel,
+    radius,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    robot_seen,
+    has_robot,
+    a,
+    b,
+    c,
+    d,
+    k1,
+    k2,
+    buffers,
+    out,
+    b0,
+    b1,
+):
     """Pair forces (N) on every agent of crowds b0..b1-1, written into ``out`` [B,N,2].
 
     Each unordered human pair is evaluated once (f_ji = -f_ij exactly); with a robot, each
@@ -274,16 +299,48 @@ def interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, rob
 
 
 @nb.njit(cache=True, error_model="numpy")
-def add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
-                        a, b, c, d, k1, k2, obstacle_mean, out, b0, b1):
+def add_obstacle_forces(
+    pos,
+    vel,
+    radius,
+    circles,
+    edges,
+    edge_owner,
+    polyline_closed,
+    a,
+    b,
+    c,
+    d,
+    k1,
+    k2,
+    obstacle_mean,
+    out,
+    b0,
+    b1,
+):
     """Add every static obstacle's force to ``out`` [B,N,2] for crowds b0..b1-1."""
     if circles.shape[0] + edges.shape[0] == 0:
         return
     for bi in range(b0, b1):
         for i in range(pos.shape[1]):
-            ox, oy = obstacle_force(pos[bi, i, 0], pos[bi, i, 1], vel[bi, i, 0], vel[bi, i, 1],
-                                    radius[bi, i], circles, edges, edge_owner, polyline_closed,
-                                    a, b, c, d, k1, k2, obstacle_mean)
+            ox, oy = obstacle_force(
+                pos[bi, i, 0],
+                pos[bi, i, 1],
+                vel[bi, i, 0],
+                vel[bi, i, 1],
+                radius[bi, i],
+                circles,
+                edges,
+                edge_owner,
+                polyline_closed,
+                a,
+                b,
+                c,
+                d,
+                k1,
+                k2,
+                obstacle_mean,
+            )
             out[bi, i, 0] += ox
             out[bi, i, 1] += oy
 

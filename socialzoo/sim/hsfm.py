@@ -49,12 +49,51 @@ HSFM_CHOICES = SFM_CHOICES
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max, pref_vel,
-                pref_given, robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
-                circles, edges, edge_owner, polyline_closed,
-                n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
-                k_o, k_d, alpha, k_lambda, inertia_factor, total_force_heading,
-                min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+def _hsfm_chunk(
+    b0,
+    b1,
+    pos,
+    vel,
+    heading,
+    omega,
+    body_vel,
+    goal,
+    radius,
+    v_max,
+    pref_vel,
+    pref_given,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    robot_visible,
+    has_robot,
+    circles,
+    edges,
+    edge_owner,
+    polyline_closed,
+    n_substeps,
+    dt,
+    mass,
+    tau,
+    a,
+    b,
+    c,
+    d,
+    k1,
+    k2,
+    obstacle_mean,
+    k_o,
+    k_d,
+    alpha,
+    k_lambda,
+    inertia_factor,
+    total_force_heading,
+    min_robot_dist,
+    rec_pos,
+    rec_vel,
+    rec_heading,
+    rec_omega,
+):
     """Advance crowds b0..b1-1 by ``n_substeps`` HSFM substeps in place."""
     n = pos.shape[1]
     f_int = np.empty((pos.shape[0], n, 2))  # interaction forces: pairs + robot + obstacles
@@ -62,10 +101,45 @@ def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max,
     cos_th = np.cos(heading)
     sin_th = np.sin(heading)
     for s in range(n_substeps):
-        interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_visible,
-                           has_robot, a, b, c, d, k1, k2, buffers, f_int, b0, b1)
-        add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
-                            a, b, c, d, k1, k2, obstacle_mean, f_int, b0, b1)
+        interaction_forces(
+            pos,
+            vel,
+            radius,
+            robot_pos,
+            robot_vel,
+            robot_radius,
+            robot_visible,
+            has_robot,
+            a,
+            b,
+            c,
+            d,
+            k1,
+            k2,
+            buffers,
+            f_int,
+            b0,
+            b1,
+        )
+        add_obstacle_forces(
+            pos,
+            vel,
+            radius,
+            circles,
+            edges,
+            edge_owner,
+            polyline_closed,
+            a,
+            b,
+            c,
+            d,
+            k1,
+            k2,
+            obstacle_mean,
+            f_int,
+            b0,
+            b1,
+        )
         for bi in range(b0, b1):
             for i in range(n):
                 # written out, not a helper taking the arrays: passing arrays to an inlined
@@ -75,9 +149,14 @@ def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max,
                     vdy = pref_vel[bi, i, 1]
                     active = True
                 else:
-                    vdx, vdy, active = desired_velocity(pos[bi, i, 0], pos[bi, i, 1],
-                                                        goal[bi, i, 0], goal[bi, i, 1],
-                                                        v_max[bi, i], radius[bi, i])
+                    vdx, vdy, active = desired_velocity(
+                        pos[bi, i, 0],
+                        pos[bi, i, 1],
+                        goal[bi, i, 0],
+                        goal[bi, i, 1],
+                        v_max[bi, i],
+                        radius[bi, i],
+                    )
                 vx = vel[bi, i, 0]
                 vy = vel[bi, i, 1]
                 fdx = 0.0
@@ -128,9 +207,26 @@ def _hsfm_chunk(b0, b1, pos, vel, heading, omega, body_vel, goal, radius, v_max,
                 sin_th[bi, i] = sth
                 vel[bi, i, 0] = cth * vf - sth * vo
                 vel[bi, i, 1] = sth * vf + cth * vo
-        finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
-                       radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
-                       rec_omega)
+        finish_substeps(
+            s,
+            b0,
+            b1,
+            pos,
+            vel,
+            heading,
+            omega,
+            robot_pos,
+            robot_vel,
+            robot_radius,
+            radius,
+            dt,
+            has_robot,
+            min_robot_dist,
+            rec_pos,
+            rec_vel,
+            rec_heading,
+            rec_omega,
+        )
 
 
 @nb.njit(cache=True)

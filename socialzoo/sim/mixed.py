@@ -28,8 +28,9 @@ from socialzoo.sim.state import CrowdState, Drive, Recorder, RobotState
 DYNAMIC_FIELDS = ("position", "velocity", "heading", "angular_velocity", "body_velocity")
 
 
-def per_model_params(names: Sequence[str], params: Mapping[str, object] | None
-                     ) -> dict[str, dict[str, object]]:
+def per_model_params(
+    names: Sequence[str], params: Mapping[str, object] | None
+) -> dict[str, dict[str, object]]:
     """Parameter overrides of each model in ``names``.
 
     ``params`` is either flat (parameter name -> value, given to every model) or keyed by
@@ -46,23 +47,30 @@ def per_model_params(names: Sequence[str], params: Mapping[str, object] | None
         return {name: dict(params) for name in names}
     flat = sorted(set(params) - set(nested))
     if flat:
-        raise ValueError(f"human_model_params mixes parameters {flat} with per-model keys "
-                         f"{sorted(nested)}: give every model's overrides under its name")
+        raise ValueError(
+            f"human_model_params mixes parameters {flat} with per-model keys "
+            f"{sorted(nested)}: give every model's overrides under its name"
+        )
     unused = sorted(set(nested) - set(names))
     if unused:
-        raise ValueError(f"human_model_params has overrides for {unused}, which no agent "
-                         f"follows (models: {sorted(set(names))})")
+        raise ValueError(
+            f"human_model_params has overrides for {unused}, which no agent "
+            f"follows (models: {sorted(set(names))})"
+        )
     overrides: dict[str, Mapping[str, object]] = {}
     for key, value in params.items():
         if not isinstance(value, Mapping):
-            raise ValueError(f"human_model_params[{key!r}] must be a mapping of parameter "
-                             f"overrides, got {value!r}")
+            raise ValueError(
+                f"human_model_params[{key!r}] must be a mapping of parameter "
+                f"overrides, got {value!r}"
+            )
         overrides[key] = value
     return {name: dict(overrides.get(name, {})) for name in names}
 
 
-def make_crowd_model(models: str | Sequence[str],
-                     params: Mapping[str, object] | None = None) -> MotionModel:
+def make_crowd_model(
+    models: str | Sequence[str], params: Mapping[str, object] | None = None
+) -> MotionModel:
     """The motion model of a crowd: one registered model, or one name per agent.
 
     Args:
@@ -98,20 +106,23 @@ class MixedModel(MotionModel):
     def __init__(self, models: Sequence[MotionModel], owner: Sequence[int]) -> None:
         self.models = tuple(models)
         self.owner = np.asarray(owner, dtype=np.int64)
-        if self.owner.ndim != 1 or not np.all((self.owner >= 0)
-                                              & (self.owner < len(self.models))):
-            raise ValueError(f"owner must be [N] indices into {len(self.models)} models, "
-                             f"got {owner!r}")
+        if self.owner.ndim != 1 or not np.all((self.owner >= 0) & (self.owner < len(self.models))):
+            raise ValueError(
+                f"owner must be [N] indices into {len(self.models)} models, got {owner!r}"
+            )
         for model in self.models:
             if model.params.get("backend") == "rvo2":
-                raise ValueError(f"model {model.name!r} with backend 'rvo2' cannot share a "
-                                 "crowd with other models; use backend='numba'")
+                raise ValueError(
+                    f"model {model.name!r} with backend 'rvo2' cannot share a "
+                    "crowd with other models; use backend='numba'"
+                )
         self.params = {}
         self.masks = tuple(self.owner == k for k in range(len(self.models)))
         self._everyone = np.ones(self.owner.shape[0], dtype=np.bool_)
         # agents whose heading is the velocity angle (fixed up at the end of a call)
         self._velocity_heading = np.flatnonzero(
-            [not self.models[k].has_heading_state for k in self.owner])
+            [not self.models[k].has_heading_state for k in self.owner]
+        )
 
     @property
     def model_names(self) -> tuple[str, ...]:
@@ -120,8 +131,9 @@ class MixedModel(MotionModel):
 
     def _check(self, state: CrowdState) -> None:
         if state.n_agents != self.owner.shape[0]:
-            raise ValueError(f"this mixed crowd has {self.owner.shape[0]} agents, the state "
-                             f"has {state.n_agents}")
+            raise ValueError(
+                f"this mixed crowd has {self.owner.shape[0]} agents, the state has {state.n_agents}"
+            )
 
     def prepare(self, state: CrowdState) -> None:
         self._check(state)
@@ -132,23 +144,32 @@ class MixedModel(MotionModel):
             heading[:, mask] = part.heading[:, mask]
         state.heading = heading
 
-    def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
-                        v_max: np.ndarray) -> np.ndarray:
+    def scripted_intent(
+        self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray, v_max: np.ndarray
+    ) -> np.ndarray:
         """Each agent's own model's intent [..., N, 2] (m/s); the agent axis is -2."""
         out: np.ndarray = np.zeros(np.broadcast_shapes(position.shape, goal.shape))
         if out.ndim < 2 or out.shape[-2] != self.owner.shape[0]:
-            raise ValueError(f"a mixed crowd's intents need positions [..., "
-                             f"{self.owner.shape[0]}, 2] (one row per agent), got "
-                             f"{position.shape}")
+            raise ValueError(
+                f"a mixed crowd's intents need positions [..., "
+                f"{self.owner.shape[0]}, 2] (one row per agent), got "
+                f"{position.shape}"
+            )
         for model, mask in zip(self.models, self.masks, strict=True):
             intent = model.scripted_intent(position, goal, radius, v_max)
             out[..., mask, :] = intent[..., mask, :]
         return out
 
-    def advance(self, state: CrowdState, n_substeps: int, dt: float,
-                obstacles: PackedObstacles, drive: Drive | None = None,
-                robot: RobotState | None = None, recorder: Recorder | None = None
-                ) -> np.ndarray:
+    def advance(
+        self,
+        state: CrowdState,
+        n_substeps: int,
+        dt: float,
+        obstacles: PackedObstacles,
+        drive: Drive | None = None,
+        robot: RobotState | None = None,
+        recorder: Recorder | None = None,
+    ) -> np.ndarray:
         self._check(state)
         min_dist = np.full(state.batch_size, np.inf)
         if n_substeps <= 0:
@@ -172,16 +193,18 @@ class MixedModel(MotionModel):
             for _, mask, part, _ in others:
                 _copy_dynamic(state, part, mask)
             if robot is not None:
-                _lower_robot_gap(state.position, state.radius, robot.position, robot.radius,
-                                 min_dist)
+                _lower_robot_gap(
+                    state.position, state.radius, robot.position, robot.radius, min_dist
+                )
             if active is not None:
                 _record(active, s, state)
         if active is None:
             self._velocity_heading_over(state, start_heading, n_substeps * dt)
         return min_dist
 
-    def _velocity_heading_over(self, state: CrowdState, start_heading: np.ndarray,
-                               elapsed: float) -> None:
+    def _velocity_heading_over(
+        self, state: CrowdState, start_heading: np.ndarray, elapsed: float
+    ) -> None:
         """Velocity-angle heading and its rate over the whole call (s), as such models
         report them when they step alone."""
         rows = self._velocity_heading
@@ -189,16 +212,18 @@ class MixedModel(MotionModel):
             return
         heading = start_heading[:, rows]
         omega = np.empty_like(heading)
-        update_velocity_heading(state.velocity[:, rows], heading, omega, elapsed, 0,
-                                state.batch_size)
+        update_velocity_heading(
+            state.velocity[:, rows], heading, omega, elapsed, 0, state.batch_size
+        )
         state.heading[:, rows] = heading
         state.angular_velocity[:, rows] = omega
 
 
 def _scratch(state: CrowdState) -> CrowdState:
     """A state with private dynamic arrays and the read-only ones of ``state``."""
-    return CrowdState(**{k: (v.copy() if k in DYNAMIC_FIELDS else v)
-                         for k, v in state.__dict__.items()})
+    return CrowdState(
+        **{k: (v.copy() if k in DYNAMIC_FIELDS else v) for k, v in state.__dict__.items()}
+    )
 
 
 def _scratch_robot(robot: RobotState | None) -> RobotState | None:
@@ -209,14 +234,25 @@ def _scratch_robot(robot: RobotState | None) -> RobotState | None:
 
 def _copy_dynamic(dst: CrowdState, src: CrowdState, mask: np.ndarray) -> None:
     """Copy the dynamic arrays of the agents ``mask`` [N] of ``src`` into ``dst``."""
-    _copy_agents(mask, src.position, src.velocity, src.heading, src.angular_velocity,
-                 src.body_velocity, dst.position, dst.velocity, dst.heading,
-                 dst.angular_velocity, dst.body_velocity)
+    _copy_agents(
+        mask,
+        src.position,
+        src.velocity,
+        src.heading,
+        src.angular_velocity,
+        src.body_velocity,
+        dst.position,
+        dst.velocity,
+        dst.heading,
+        dst.angular_velocity,
+        dst.body_velocity,
+    )
 
 
 @nb.njit(cache=True)
-def _copy_agents(mask, pos, vel, heading, omega, body, out_pos, out_vel, out_heading,
-                 out_omega, out_body):
+def _copy_agents(
+    mask, pos, vel, heading, omega, body, out_pos, out_vel, out_heading, out_omega, out_body
+):
     for b in range(pos.shape[0]):
         for i in range(pos.shape[1]):
             if mask[i]:

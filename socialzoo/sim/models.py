@@ -71,8 +71,9 @@ class MotionModel(ABC):
         moving = vx * vx + vy * vy > 1e-24
         state.heading = np.where(moving, atan2(vy, vx), state.heading)
 
-    def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
-                        v_max: np.ndarray) -> np.ndarray:
+    def scripted_intent(
+        self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray, v_max: np.ndarray
+    ) -> np.ndarray:
         """The preferred velocity [..., 2] (m/s) a scripted agent tracks at ``position``.
 
         Force models: v0 * e_goal, and 0 within the agent's radius of its goal (where their
@@ -85,10 +86,16 @@ class MotionModel(ABC):
         active = (dist >= radius[..., None]) & (dist > 1e-12)
         return np.where(active, v_max[..., None] * offset / np.where(active, dist, 1.0), 0.0)
 
-    def stepper(self, state: CrowdState, n_substeps: int, dt: float,
-                obstacles: PackedObstacles, drive: Drive | None = None,
-                robot: RobotState | None = None, recorder: Recorder | None = None
-                ) -> tuple[Callable[[], None], np.ndarray]:
+    def stepper(
+        self,
+        state: CrowdState,
+        n_substeps: int,
+        dt: float,
+        obstacles: PackedObstacles,
+        drive: Drive | None = None,
+        robot: RobotState | None = None,
+        recorder: Recorder | None = None,
+    ) -> tuple[Callable[[], None], np.ndarray]:
         """``advance`` prepared once and run many times: (run, min_dist).
 
         Every ``run()`` advances ``state`` exactly as ``advance`` with these arguments would
@@ -99,8 +106,11 @@ class MotionModel(ABC):
         min_dist = np.full(state.batch_size, np.inf)
 
         def run() -> None:
-            np.minimum(min_dist, self.advance(state, n_substeps, dt, obstacles, drive, robot,
-                                              recorder), out=min_dist)
+            np.minimum(
+                min_dist,
+                self.advance(state, n_substeps, dt, obstacles, drive, robot, recorder),
+                out=min_dist,
+            )
 
         return run, min_dist
 
@@ -143,38 +153,67 @@ def register_model(name: str, cls: type[MotionModel] | None = None) -> Any:
     return MODELS.register(name, cls)
 
 
-def advance_episodes(model: MotionModel, state: CrowdState, n_substeps: int, dt: float,
-                     obstacles: Sequence[PackedObstacles], drive: Drive | None = None,
-                     robot: RobotState | None = None) -> np.ndarray:
+def advance_episodes(
+    model: MotionModel,
+    state: CrowdState,
+    n_substeps: int,
+    dt: float,
+    obstacles: Sequence[PackedObstacles],
+    drive: Drive | None = None,
+    robot: RobotState | None = None,
+) -> np.ndarray:
     """:meth:`MotionModel.advance` for B crowds that may each have their own obstacles
     (``obstacles[b]``, e.g. CCSO's discs drawn per episode): one batched call when they
     share one set (or have none, or B = 1), else one call per crowd on views of its slot.
     In place; returns [B] the smallest robot-human surface distance (m)."""
     first = obstacles[0]
-    if (state.batch_size == 1 or all(o is first for o in obstacles)
-            or not any(len(o) for o in obstacles)):
+    if (
+        state.batch_size == 1
+        or all(o is first for o in obstacles)
+        or not any(len(o) for o in obstacles)
+    ):
         return model.advance(state, n_substeps, dt, first, drive=drive, robot=robot)
-    return np.concatenate([
-        model.advance(state.slot(b), n_substeps, dt, obstacles[b],
-                      drive=None if drive is None else drive.slot(b),
-                      robot=None if robot is None else robot.slot(b))
-        for b in range(state.batch_size)])
+    return np.concatenate(
+        [
+            model.advance(
+                state.slot(b),
+                n_substeps,
+                dt,
+                obstacles[b],
+                drive=None if drive is None else drive.slot(b),
+                robot=None if robot is None else robot.slot(b),
+            )
+            for b in range(state.batch_size)
+        ]
+    )
 
 
 class SteppedModel(MotionModel):
     """A model whose ``advance`` is its :meth:`stepper` run once (one compiled call)."""
 
     @abstractmethod
-    def stepper(self, state: CrowdState, n_substeps: int, dt: float,
-                obstacles: PackedObstacles, drive: Drive | None = None,
-                robot: RobotState | None = None, recorder: Recorder | None = None
-                ) -> tuple[Callable[[], None], np.ndarray]:
+    def stepper(
+        self,
+        state: CrowdState,
+        n_substeps: int,
+        dt: float,
+        obstacles: PackedObstacles,
+        drive: Drive | None = None,
+        robot: RobotState | None = None,
+        recorder: Recorder | None = None,
+    ) -> tuple[Callable[[], None], np.ndarray]:
         """See :meth:`MotionModel.stepper`."""
 
-    def advance(self, state: CrowdState, n_substeps: int, dt: float,
-                obstacles: PackedObstacles, drive: Drive | None = None,
-                robot: RobotState | None = None, recorder: Recorder | None = None
-                ) -> np.ndarray:
+    def advance(
+        self,
+        state: CrowdState,
+        n_substeps: int,
+        dt: float,
+        obstacles: PackedObstacles,
+        drive: Drive | None = None,
+        robot: RobotState | None = None,
+        recorder: Recorder | None = None,
+    ) -> np.ndarray:
         run, min_dist = self.stepper(state, n_substeps, dt, obstacles, drive, robot, recorder)
         run()
         return min_dist
@@ -209,7 +248,8 @@ def resolve_params(
             continue
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ValueError(
-                f"parameter {key!r} of model {model!r} must be a number, got {value!r}")
+                f"parameter {key!r} of model {model!r} must be a number, got {value!r}"
+            )
         number = float(value)
         if not math.isfinite(number):
             raise ValueError(f"parameter {key!r} of model {model!r} must be finite, got {value!r}")

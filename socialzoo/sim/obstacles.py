@@ -171,6 +171,9 @@ def pack_obstacles(obstacles: Sequence[Mapping] | PackedObstacles | None) -> Pac
 
 #: The shared empty obstacle set (packing nothing always returns this object).
 NO_OBSTACLES = PackedObstacles(
-    circles=np.zeros((0, 3)), edges=np.zeros((0, 4)), edge_owner=np.zeros(0, dtype=np.int64),
-    polyline_closed=np.zeros(0, dtype=np.bool_), polygons=(),
+    circles=np.zeros((0, 3)),
+    edges=np.zeros((0, 4)),
+    edge_owner=np.zeros(0, dtype=np.int64),
+    polyline_closed=np.zeros(0, dtype=np.bool_),
+    polygons=(),
 )

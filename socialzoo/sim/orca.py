@@ -95,8 +95,13 @@ ORCA_CHOICES: dict[str, tuple[str, ...]] = {
 ORCA_POSITIVE = ("time_horizon", "time_horizon_obst", "delta")
 
 #: Parameters :func:`orca_velocity` takes (the others only concern the crowd model).
-SOLVER_PARAMS = ("neighbor_dist", "max_neighbors", "time_horizon", "time_horizon_obst",
-                 "radius_inflation")
+SOLVER_PARAMS = (
+    "neighbor_dist",
+    "max_neighbors",
+    "time_horizon",
+    "time_horizon_obst",
+    "radius_inflation",
+)
 
 
 def resolve_orca_params(params: Mapping[str, object] | None) -> dict[str, float | str]:
@@ -104,25 +109,71 @@ def resolve_orca_params(params: Mapping[str, object] | None) -> dict[str, float 
     resolved = resolve_params("orca", ORCA_DEFAULTS, ORCA_CHOICES, ORCA_POSITIVE, params)
     max_nb = resolved["max_neighbors"]
     if float(max_nb) != math.floor(float(max_nb)):
-        raise ValueError(f"parameter 'max_neighbors' of model 'orca' must be an integer, "
-                         f"got {max_nb!r}")
+        raise ValueError(
+            f"parameter 'max_neighbors' of model 'orca' must be an integer, got {max_nb!r}"
+        )
     resolved["max_neighbors"] = int(max_nb)
     return resolved
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _orca_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, pref_given,
-                robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
-                geom, link, tree, n_substeps, dt, neighbor_dist, max_neighbors, time_horizon,
-                time_horizon_obst, radius_inflation, pref_scale_vmax, acceleration, delta,
-                min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+def _orca_chunk(
+    b0,
+    b1,
+    pos,
+    vel,
+    heading,
+    omega,
+    goal,
+    radius,
+    v_max,
+    pref_vel,
+    pref_given,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    robot_visible,
+    has_robot,
+    geom,
+    link,
+    tree,
+    n_substeps,
+    dt,
+    neighbor_dist,
+    max_neighbors,
+    time_horizon,
+    time_horizon_obst,
+    radius_inflation,
+    pref_scale_vmax,
+    acceleration,
+    delta,
+    min_robot_dist,
+    rec_pos,
+    rec_vel,
+    rec_heading,
+    rec_omega,
+):
     """Advance crowds b0..b1-1 by ``n_substeps`` ORCA substeps in place."""
     n = pos.shape[1]
     n_vert = geom.shape[0]
     fbuf, ibuf = workspace(n + 1, max_neighbors, n_vert)
-    (cand_pos, cand_vel, cand_rad, pref, vmax, new_vel, nb_idx, nb_dist, ob_idx, ob_dist,
-     stack, lines, proj, starts, n_solve) = workspace_views(fbuf, ibuf, n + 1, max_neighbors,
-                                                            n_vert)
+    (
+        cand_pos,
+        cand_vel,
+        cand_rad,
+        pref,
+        vmax,
+        new_vel,
+        nb_idx,
+        nb_dist,
+        ob_idx,
+        ob_dist,
+        stack,
+        lines,
+        proj,
+        starts,
+        n_solve,
+    ) = workspace_views(fbuf, ibuf, n + 1, max_neighbors, n_vert)
     no_lines = np.empty((0, 0, 4))
     no_info = np.empty((0, 3), np.int64)
     geom = unmanaged(geom)
@@ -152,7 +203,8 @@ def _orca_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel,
                     pref[i, 1] = pref_vel[bi, i, 1]
                 else:
                     pref[i, 0], pref[i, 1] = scripted_pref_velocity(
-                        px, py, goal[bi, i, 0], goal[bi, i, 1], vmax[i], pref_scale_vmax)
+                        px, py, goal[bi, i, 0], goal[bi, i, 1], vmax[i], pref_scale_vmax
+                    )
             starts[1] = n
             if has_robot and robot_visible[bi]:
                 cand_pos[n, 0] = robot_pos[bi, 0]
@@ -161,10 +213,34 @@ def _orca_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel,
                 cand_vel[n, 1] = robot_vel[bi, 1]
                 cand_rad[n] = robot_radius[bi] + radius_inflation
                 starts[1] = n + 1
-            solve_agents(starts, n_solve, cand_pos, cand_vel, cand_rad, pref, vmax, nd_sq,
-                         max_neighbors, geom, link, tree, inv_tau, inv_tau_obst,
-                         time_horizon_obst, inv_dt, nb_idx, nb_dist, ob_idx, ob_dist, stack,
-                         lines, proj, new_vel, no_lines, no_info)
+            solve_agents(
+                starts,
+                n_solve,
+                cand_pos,
+                cand_vel,
+                cand_rad,
+                pref,
+                vmax,
+                nd_sq,
+                max_neighbors,
+                geom,
+                link,
+                tree,
+                inv_tau,
+                inv_tau_obst,
+                time_horizon_obst,
+                inv_dt,
+                nb_idx,
+                nb_dist,
+                ob_idx,
+                ob_dist,
+                stack,
+                lines,
+                proj,
+                new_vel,
+                no_lines,
+                no_info,
+            )
             for i in range(n):
                 nvx = new_vel[i, 0]
                 nvy = new_vel[i, 1]
@@ -187,9 +263,26 @@ def _orca_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel,
                 vel[bi, i, 1] = nvy
         if recording:
             update_velocity_heading(vel, heading, omega, dt, b0, b1)
-        finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
-                        radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
-                        rec_omega)
+        finish_substeps(
+            s,
+            b0,
+            b1,
+            pos,
+            vel,
+            heading,
+            omega,
+            robot_pos,
+            robot_vel,
+            robot_radius,
+            radius,
+            dt,
+            has_robot,
+            min_robot_dist,
+            rec_pos,
+            rec_vel,
+            rec_heading,
+            rec_omega,
+        )
     if not recording and n_substeps > 0:
         update_velocity_heading(vel, heading, omega, n_substeps * dt, b0, b1)
     keep_alive(fbuf, ibuf)
@@ -205,9 +298,21 @@ def orca_advance_parallel(n_chunks, *args):
         _orca_chunk(b0, b1, *args)
 
 
-def _solve_problems(position, velocity, pref_velocity, radius, max_speed, others_position,
-                    others_velocity, others_radius, others_mask, obstacles, dt, p,
-                    with_lines):
+def _solve_problems(
+    position,
+    velocity,
+    pref_velocity,
+    radius,
+    max_speed,
+    others_position,
+    others_velocity,
+    others_radius,
+    others_mask,
+    obstacles,
+    dt,
+    p,
+    with_lines,
+):
     """One agent per problem (row b) against its masked neighbours, radii as given.
 
     Flattens the problems (agent first, then its neighbours) and runs
@@ -242,10 +347,28 @@ def _solve_problems(position, velocity, pref_velocity, radius, max_speed, others
         info = np.zeros((0, 3), dtype=np.int64)
     tau_obst = float(p["time_horizon_obst"])
     nd = float(p["neighbor_dist"])
-    solve_agents(starts, np.ones(n_batch, dtype=np.int64), cand_pos, cand_vel, cand_rad, pref,
-                 vmax, nd * nd, max_nb, ob.geom, ob.link, ob.tree,
-                 1.0 / float(p["time_horizon"]), 1.0 / tau_obst, tau_obst, 1.0 / float(dt),
-                 *scratch, out, lines, info)
+    solve_agents(
+        starts,
+        np.ones(n_batch, dtype=np.int64),
+        cand_pos,
+        cand_vel,
+        cand_rad,
+        pref,
+        vmax,
+        nd * nd,
+        max_nb,
+        ob.geom,
+        ob.link,
+        ob.tree,
+        1.0 / float(p["time_horizon"]),
+        1.0 / tau_obst,
+        tau_obst,
+        1.0 / float(dt),
+        *scratch,
+        out,
+        lines,
+        info,
+    )
     return out[first], (lines if with_lines else None), (info if with_lines else None)
 
 
@@ -279,9 +402,19 @@ def _solver_params(params: Mapping[str, object] | None) -> dict[str, float | str
     return resolve_orca_params(params)
 
 
-def orca_solve(position, velocity, pref_velocity, radius, max_speed, others_position=(),
-               others_velocity=(), others_radius=(), obstacles=None, dt: float = 0.01,
-               params: Mapping[str, object] | None = None) -> OrcaSolution:
+def orca_solve(
+    position,
+    velocity,
+    pref_velocity,
+    radius,
+    max_speed,
+    others_position=(),
+    others_velocity=(),
+    others_radius=(),
+    obstacles=None,
+    dt: float = 0.01,
+    params: Mapping[str, object] | None = None,
+) -> OrcaSolution:
     """ORCA step of a single agent with its half-planes (radii inflated as in the model).
 
     Args:
@@ -301,10 +434,17 @@ def orca_solve(position, velocity, pref_velocity, radius, max_speed, others_posi
         np.asarray(position, dtype=np.float64).reshape(1, 2),
         np.asarray(velocity, dtype=np.float64).reshape(1, 2),
         np.asarray(pref_velocity, dtype=np.float64).reshape(1, 2),
-        np.array([float(radius) + infl]), np.array([float(max_speed)]), others_position,
+        np.array([float(radius) + infl]),
+        np.array([float(max_speed)]),
+        others_position,
         np.asarray(others_velocity, dtype=np.float64).reshape(1, m, 2),
         np.asarray(others_radius, dtype=np.float64).reshape(1, m) + infl,
-        np.ones((1, m), dtype=bool), _as_orca_obstacles(obstacles), dt, p, True)
+        np.ones((1, m), dtype=bool),
+        _as_orca_obstacles(obstacles),
+        dt,
+        p,
+        True,
+    )
     n_lines, n_obst, fail = (int(x) for x in info[0])
     return OrcaSolution(vel[0], lines[0, :n_lines].copy(), n_obst, fail)
 
@@ -315,10 +455,21 @@ def _as_orca_obstacles(obstacles) -> OrcaObstacles:
     return orca_obstacles(pack_obstacles(obstacles))
 
 
-def orca_velocity(position, velocity, pref_velocity, radius, max_speed, others_position,
-                  others_velocity, others_radius, others_mask=None, obstacles=None,
-                  dt: float = 0.01, params: Mapping[str, object] | None = None,
-                  safety_space: float = 0.0) -> np.ndarray:
+def orca_velocity(
+    position,
+    velocity,
+    pref_velocity,
+    radius,
+    max_speed,
+    others_position,
+    others_velocity,
+    others_radius,
+    others_mask=None,
+    obstacles=None,
+    dt: float = 0.01,
+    params: Mapping[str, object] | None = None,
+    safety_space: float = 0.0,
+) -> np.ndarray:
     """ORCA velocity of one agent per crowd (the robot) with the humans as neighbours.
 
     The agent and its neighbours are RVO2 agents with radius r + ``radius_inflation`` +
@@ -356,9 +507,21 @@ def orca_velocity(position, velocity, pref_velocity, radius, max_speed, others_p
     if others_mask is None:
         others_mask = np.ones((n_batch, m), dtype=bool)
     others_mask = np.asarray(others_mask, dtype=bool).reshape(n_batch, m)
-    out, _, _ = _solve_problems(position, velocity, pref_velocity, radius, max_speed,
-                                others_position, others_velocity, others_radius, others_mask,
-                                _as_orca_obstacles(obstacles), dt, p, False)
+    out, _, _ = _solve_problems(
+        position,
+        velocity,
+        pref_velocity,
+        radius,
+        max_speed,
+        others_position,
+        others_velocity,
+        others_radius,
+        others_mask,
+        _as_orca_obstacles(obstacles),
+        dt,
+        p,
+        False,
+    )
     return out[0] if single else out
 
 
@@ -378,24 +541,65 @@ class OrcaModel(SteppedModel):
 
             self._rvo2 = Rvo2Crowds(self.params)  # raises ImportError without pyrvo
 
-    def stepper(self, state, n_substeps, dt, obstacles: PackedObstacles, drive=None, robot=None,
-                recorder=None):
+    def stepper(
+        self,
+        state,
+        n_substeps,
+        dt,
+        obstacles: PackedObstacles,
+        drive=None,
+        robot=None,
+        recorder=None,
+    ):
         drive, robot, has_robot, recorder, min_dist = kernel_io(state, drive, robot, recorder)
         if self._rvo2 is not None:
-            return partial(self._rvo2.advance, state, int(n_substeps), float(dt), obstacles,
-                           drive, robot, has_robot, recorder, min_dist), min_dist
+            return partial(
+                self._rvo2.advance,
+                state,
+                int(n_substeps),
+                float(dt),
+                obstacles,
+                drive,
+                robot,
+                has_robot,
+                recorder,
+                min_dist,
+            ), min_dist
         p = self.params
         ob = orca_obstacles(obstacles)
         chunks = thread_chunks(state.batch_size)
         args = (
-            state.position, state.velocity, state.heading, state.angular_velocity,
-            state.goal, state.radius, state.v_max, drive.pref_velocity, drive.given,
-            robot.position, robot.velocity, robot.radius, robot.visible, has_robot,
-            ob.geom, ob.link, ob.tree, int(n_substeps), float(dt), float(p["neighbor_dist"]),
-            int(p["max_neighbors"]), float(p["time_horizon"]), float(p["time_horizon_obst"]),
-            float(p["radius_inflation"]), p["pref_speed"] == "v_max",
-            p["control"] == "acceleration", float(p["delta"]),
-            min_dist, recorder.position, recorder.velocity, recorder.heading,
+            state.position,
+            state.velocity,
+            state.heading,
+            state.angular_velocity,
+            state.goal,
+            state.radius,
+            state.v_max,
+            drive.pref_velocity,
+            drive.given,
+            robot.position,
+            robot.velocity,
+            robot.radius,
+            robot.visible,
+            has_robot,
+            ob.geom,
+            ob.link,
+            ob.tree,
+            int(n_substeps),
+            float(dt),
+            float(p["neighbor_dist"]),
+            int(p["max_neighbors"]),
+            float(p["time_horizon"]),
+            float(p["time_horizon_obst"]),
+            float(p["radius_inflation"]),
+            p["pref_speed"] == "v_max",
+            p["control"] == "acceleration",
+            float(p["delta"]),
+            min_dist,
+            recorder.position,
+            recorder.velocity,
+            recorder.heading,
             recorder.angular_velocity,
         )
         if chunks > 1:
@@ -403,15 +607,24 @@ class OrcaModel(SteppedModel):
         # the serial kernel is the chunk kernel itself (one compiled entry less)
         return partial(_orca_chunk, 0, state.batch_size, *args), min_dist
 
-    def scripted_intent(self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray,
-                        v_max: np.ndarray) -> np.ndarray:
+    def scripted_intent(
+        self, position: np.ndarray, goal: np.ndarray, radius: np.ndarray, v_max: np.ndarray
+    ) -> np.ndarray:
         """The reference's ORCA preferred velocity [..., 2] (m/s): unit vector to the goal,
         the raw offset within 1 m of it, times v0 with ``pref_speed="v_max"``."""
         scale = self.params["pref_speed"] == "v_max"
         return scripted_pref_velocity_np(position, goal, v_max, scale)
 
-    def robot_velocity(self, robot, pref_velocity, state, obstacles=None, dt: float = 0.01,
-                       max_speed=1.0, safety_space: float = 0.0) -> np.ndarray:
+    def robot_velocity(
+        self,
+        robot,
+        pref_velocity,
+        state,
+        obstacles=None,
+        dt: float = 0.01,
+        max_speed=1.0,
+        safety_space: float = 0.0,
+    ) -> np.ndarray:
         """The robot's own ORCA velocity [B, 2] (m/s) with the humans as neighbours.
 
         Uses this model's solver parameters; ``robot`` is a
@@ -419,6 +632,17 @@ class OrcaModel(SteppedModel):
         ``pref_velocity`` [B, 2], ``state`` the crowds, ``max_speed`` [B] or scalar.
         """
         return orca_velocity(
-            robot.position, robot.velocity, pref_velocity, robot.radius, max_speed,
-            state.position, state.velocity, state.radius, None, obstacles, dt,
-            {k: self.params[k] for k in SOLVER_PARAMS}, safety_space)
+            robot.position,
+            robot.velocity,
+            pref_velocity,
+            robot.radius,
+            max_speed,
+            state.position,
+            state.velocity,
+            state.radius,
+            None,
+            obstacles,
+            dt,
+            {k: self.params[k] for k in SOLVER_PARAMS},
+            safety_space,
+        )

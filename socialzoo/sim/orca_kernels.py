@@ -124,8 +124,7 @@ def obstacle_neighbors(px, py, range_sq, geom, link, tree, stack, out_idx, out_d
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def agent_neighbors(self_idx, px, py, cand_pos, n_cand, range_sq, max_neighbors,
-                    out_idx, out_dist):
+def agent_neighbors(self_idx, px, py, cand_pos, n_cand, range_sq, max_neighbors, out_idx, out_dist):
     """The ``max_neighbors`` closest candidates (rows of ``cand_pos``) within range.
 
     RVO2's insertion: a candidate enters when its squared distance is below the
@@ -186,8 +185,10 @@ def obstacle_lines(px, py, vx, vy, radius, inv_tau_obst, geom, link, ob_idx, n_o
             ldy = lines[j, 3]
             d1 = (inv_tau_obst * r1x - lpx) * ldy - (inv_tau_obst * r1y - lpy) * ldx
             d2 = (inv_tau_obst * r2x - lpx) * ldy - (inv_tau_obst * r2y - lpy) * ldx
-            if (d1 - inv_tau_obst * radius >= -RVO_EPSILON
-                    and d2 - inv_tau_obst * radius >= -RVO_EPSILON):
+            if (
+                d1 - inv_tau_obst * radius >= -RVO_EPSILON
+                and d2 - inv_tau_obst * radius >= -RVO_EPSILON
+            ):
                 covered = True
                 break
         if covered:
@@ -368,8 +369,23 @@ def obstacle_lines(px, py, vx, vy, radius, inv_tau_obst, geom, link, ob_idx, n_o
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def agent_lines(self_idx, px, py, vx, vy, radius, inv_tau, inv_dt, cand_pos, cand_vel,
-                cand_rad, nb_idx, n_nb, lines, start):
+def agent_lines(
+    self_idx,
+    px,
+    py,
+    vx,
+    vy,
+    radius,
+    inv_tau,
+    inv_dt,
+    cand_pos,
+    cand_vel,
+    cand_rad,
+    nb_idx,
+    n_nb,
+    lines,
+    start,
+):
     """Agent half-planes of one agent into ``lines[start:]``; returns the new count."""
     n = start
     for k in range(n_nb):
@@ -432,10 +448,37 @@ def agent_lines(self_idx, px, py, vx, vy, radius, inv_tau, inv_dt, cand_pos, can
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def agent_new_velocity(self_idx, px, py, vx, vy, radius, max_speed, pref_x, pref_y,
-                       cand_pos, cand_vel, cand_rad, n_cand, neighbor_dist_sq, max_neighbors,
-                       geom, link, tree, inv_tau, inv_tau_obst, tau_obst, inv_dt,
-                       nb_idx, nb_dist, ob_idx, ob_dist, stack, lines, proj):
+def agent_new_velocity(
+    self_idx,
+    px,
+    py,
+    vx,
+    vy,
+    radius,
+    max_speed,
+    pref_x,
+    pref_y,
+    cand_pos,
+    cand_vel,
+    cand_rad,
+    n_cand,
+    neighbor_dist_sq,
+    max_neighbors,
+    geom,
+    link,
+    tree,
+    inv_tau,
+    inv_tau_obst,
+    tau_obst,
+    inv_dt,
+    nb_idx,
+    nb_dist,
+    ob_idx,
+    ob_dist,
+    stack,
+    lines,
+    proj,
+):
     """ORCA velocity of one agent (m/s), RVO2's computeNeighbors + computeNewVelocity.
 
     Args:
@@ -459,12 +502,29 @@ def agent_new_velocity(self_idx, px, py, vx, vy, radius, max_speed, pref_x, pref
     if tree.shape[0] > 0:
         rng = tau_obst * max_speed + radius
         n_ob = obstacle_neighbors(px, py, rng * rng, geom, link, tree, stack, ob_idx, ob_dist)
-        n_obst = obstacle_lines(px, py, vx, vy, radius, inv_tau_obst, geom, link, ob_idx,
-                                n_ob, lines)
-    n_nb = agent_neighbors(self_idx, px, py, cand_pos, n_cand, neighbor_dist_sq,
-                           max_neighbors, nb_idx, nb_dist)
-    n_lines = agent_lines(self_idx, px, py, vx, vy, radius, inv_tau, inv_dt, cand_pos,
-                          cand_vel, cand_rad, nb_idx, n_nb, lines, n_obst)
+        n_obst = obstacle_lines(
+            px, py, vx, vy, radius, inv_tau_obst, geom, link, ob_idx, n_ob, lines
+        )
+    n_nb = agent_neighbors(
+        self_idx, px, py, cand_pos, n_cand, neighbor_dist_sq, max_neighbors, nb_idx, nb_dist
+    )
+    n_lines = agent_lines(
+        self_idx,
+        px,
+        py,
+        vx,
+        vy,
+        radius,
+        inv_tau,
+        inv_dt,
+        cand_pos,
+        cand_vel,
+        cand_rad,
+        nb_idx,
+        n_nb,
+        lines,
+        n_obst,
+    )
     fail, nvx, nvy = linear_program2(lines, n_lines, max_speed, pref_x, pref_y, False)
     if fail < n_lines:
         nvx, nvy = linear_program3(lines, n_lines, n_obst, fail, max_speed, nvx, nvy, proj)
@@ -472,10 +532,34 @@ def agent_new_velocity(self_idx, px, py, vx, vy, radius, max_speed, pref_x, pref
 
 
 @nb.njit(cache=True, error_model="numpy")
-def solve_agents(starts, n_solve, cand_pos, cand_vel, cand_rad, pref, max_speed,
-                 neighbor_dist_sq, max_neighbors, geom, link, tree, inv_tau, inv_tau_obst,
-                 tau_obst, inv_dt, nb_idx, nb_dist, ob_idx, ob_dist, stack, lines, proj, out,
-                 lines_out, info_out):
+def solve_agents(
+    starts,
+    n_solve,
+    cand_pos,
+    cand_vel,
+    cand_rad,
+    pref,
+    max_speed,
+    neighbor_dist_sq,
+    max_neighbors,
+    geom,
+    link,
+    tree,
+    inv_tau,
+    inv_tau_obst,
+    tau_obst,
+    inv_dt,
+    nb_idx,
+    nb_dist,
+    ob_idx,
+    ob_dist,
+    stack,
+    lines,
+    proj,
+    out,
+    lines_out,
+    info_out,
+):
     """New velocities (m/s) of the agents of independent problems (crowds).
 
     Problem k owns the candidate rows ``starts[k]`` .. ``starts[k + 1] - 1`` (positions m,
@@ -501,10 +585,36 @@ def solve_agents(starts, n_solve, cand_pos, cand_vel, cand_rad, pref, max_speed,
         for i in range(n_solve[k]):
             row = s0 + i
             nvx, nvy, n_lines, n_obst, fail = agent_new_velocity(
-                i, cp[i, 0], cp[i, 1], cv[i, 0], cv[i, 1], cr[i], max_speed[row],
-                pref[row, 0], pref[row, 1], cp, cv, cr, s1 - s0, neighbor_dist_sq,
-                max_neighbors, geom, link, tree, inv_tau, inv_tau_obst, tau_obst, inv_dt,
-                nb_idx, nb_dist, ob_idx, ob_dist, stack, lines, proj)
+                i,
+                cp[i, 0],
+                cp[i, 1],
+                cv[i, 0],
+                cv[i, 1],
+                cr[i],
+                max_speed[row],
+                pref[row, 0],
+                pref[row, 1],
+                cp,
+                cv,
+                cr,
+                s1 - s0,
+                neighbor_dist_sq,
+                max_neighbors,
+                geom,
+                link,
+                tree,
+                inv_tau,
+                inv_tau_obst,
+                tau_obst,
+                inv_dt,
+                nb_idx,
+                nb_dist,
+                ob_idx,
+                ob_dist,
+                stack,
+                lines,
+                proj,
+            )
             out[row, 0] = nvx
             out[row, 1] = nvy
         if info_out.shape[0] > 0:
@@ -573,21 +683,36 @@ def workspace_views(fbuf, ibuf, n_cand, max_neighbors, n_vertices):
     cand_pos = f[0:a].reshape((m, 2))
     cand_vel = f[a:b].reshape((m, 2))
     cand_rad = f[b:c]
-    pref = f[h:h + 2 * m].reshape((m, 2))
-    max_speed = f[h + 2 * m:h + 3 * m]
-    new_vel = f[h + 3 * m:q].reshape((m, 2))
+    pref = f[h : h + 2 * m].reshape((m, 2))
+    max_speed = f[h + 2 * m : h + 3 * m]
+    new_vel = f[h + 3 * m : q].reshape((m, 2))
     nb_dist = f[c:d]
     ob_dist = f[d:e]
     lines = f[e:g].reshape((n_lines, 4))
     proj = f[g:h].reshape((n_lines, 4))
     nb_idx = i[0:k]
-    ob_idx = i[k:k + v]
+    ob_idx = i[k : k + v]
     w = k + v + 2 * (2 * v + 2)
-    stack = i[k + v:w].reshape((2 * v + 2, 2))
-    starts = i[w:w + 2]
-    n_solve = i[w + 2:w + 3]
-    return (cand_pos, cand_vel, cand_rad, pref, max_speed, new_vel, nb_idx, nb_dist, ob_idx,
-            ob_dist, stack, lines, proj, starts, n_solve)
+    stack = i[k + v : w].reshape((2 * v + 2, 2))
+    starts = i[w : w + 2]
+    n_solve = i[w + 2 : w + 3]
+    return (
+        cand_pos,
+        cand_vel,
+        cand_rad,
+        pref,
+        max_speed,
+        new_vel,
+        nb_idx,
+        nb_dist,
+        ob_idx,
+        ob_dist,
+        stack,
+        lines,
+        proj,
+        starts,
+        n_solve,
+    )
 
 
 @nb.njit(cache=True)
@@ -629,5 +754,12 @@ def solver_scratch(n_cand: int, max_neighbors: int, n_vertices: int) -> tuple:
     k = max(max_neighbors, 1)
     v = max(n_vertices, 1)
     n_lines = n_vertices + max(max_neighbors, 0) + 1
-    return (np.zeros(k, np.int64), np.zeros(k), np.zeros(v, np.int64), np.zeros(v),
-            np.zeros((2 * v + 2, 2), np.int64), np.zeros((n_lines, 4)), np.zeros((n_lines, 4)))
+    return (
+        np.zeros(k, np.int64),
+        np.zeros(k),
+        np.zeros(v, np.int64),
+        np.zeros(v),
+        np.zeros((2 * v + 2, 2), np.int64),
+        np.zeros((n_lines, 4)),
+        np.zeros((n_lines, 4)),
+    )

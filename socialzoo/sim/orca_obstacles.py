@@ -173,8 +173,11 @@ def build_orca_obstacles(polygons: Sequence[np.ndarray]) -> OrcaObstacles:
         link[:, 1] = prv
         link[:, 2] = convex
     tree = np.asarray(nodes, dtype=np.int64).reshape(-1, 3)
-    return OrcaObstacles(geom=np.ascontiguousarray(geom), link=np.ascontiguousarray(link),
-                         tree=np.ascontiguousarray(tree))
+    return OrcaObstacles(
+        geom=np.ascontiguousarray(geom),
+        link=np.ascontiguousarray(link),
+        tree=np.ascontiguousarray(tree),
+    )
 
 
 _CACHE: dict[int, tuple[weakref.ref, OrcaObstacles]] = {}

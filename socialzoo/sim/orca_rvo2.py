@@ -84,8 +84,7 @@ class Rvo2Crowds:
         self.params = params
         self._sets: OrderedDict[int, tuple[weakref.ref, _SimulatorSet]] = OrderedDict()
 
-    def _new_sim(self, polygons, dt, position, velocity, radius, v_max, robot_radius,
-                 has_robot):
+    def _new_sim(self, polygons, dt, position, velocity, radius, v_max, robot_radius, has_robot):
         p = self.params
         nd = float(p["neighbor_dist"])
         mn = int(p["max_neighbors"])
@@ -94,12 +93,18 @@ class Rvo2Crowds:
         infl = float(p["radius_inflation"])
         sim = self.pyrvo.RVOSimulator(dt, nd, mn, tau, tau_o, 0.3 + infl, 1.0)
         for i in range(position.shape[0]):
-            sim.add_agent((float(position[i, 0]), float(position[i, 1])), nd, mn, tau, tau_o,
-                          float(radius[i]) + infl, float(v_max[i]),
-                          (float(velocity[i, 0]), float(velocity[i, 1])))
+            sim.add_agent(
+                (float(position[i, 0]), float(position[i, 1])),
+                nd,
+                mn,
+                tau,
+                tau_o,
+                float(radius[i]) + infl,
+                float(v_max[i]),
+                (float(velocity[i, 0]), float(velocity[i, 1])),
+            )
         if has_robot:
-            sim.add_agent(PARKED, nd, mn, tau, tau_o, float(robot_radius) + infl, 0.0,
-                          (0.0, 0.0))
+            sim.add_agent(PARKED, nd, mn, tau, tau_o, float(robot_radius) + infl, 0.0, (0.0, 0.0))
         for poly in polygons:
             sim.add_obstacle([(float(x), float(y)) for x, y in poly])
         sim.process_obstacles()
@@ -108,8 +113,11 @@ class Rvo2Crowds:
     def _simulator_set(self, obstacles: PackedObstacles) -> _SimulatorSet:
         key = id(obstacles)
         hit = self._sets.get(key)
-        if hit is not None and hit[0]() is obstacles \
-                and _same_obstacles(obstacles.polygons, hit[1].polygons):
+        if (
+            hit is not None
+            and hit[0]() is obstacles
+            and _same_obstacles(obstacles.polygons, hit[1].polygons)
+        ):
             self._sets.move_to_end(key)
             return hit[1]
         sims = _SimulatorSet(obstacles.polygons)
@@ -123,10 +131,12 @@ class Rvo2Crowds:
         sims = self._simulator_set(obstacles)
         batch, n = state.batch_size, state.n_agents
         robot_radius = robot.radius if has_robot else np.zeros(batch)
-        fresh = (sims.shape != (batch, n, dt, has_robot)
-                 or not np.array_equal(state.radius, sims.radius)
-                 or not np.array_equal(state.v_max, sims.v_max)
-                 or not np.array_equal(robot_radius, sims.robot_radius))
+        fresh = (
+            sims.shape != (batch, n, dt, has_robot)
+            or not np.array_equal(state.radius, sims.radius)
+            or not np.array_equal(state.v_max, sims.v_max)
+            or not np.array_equal(robot_radius, sims.robot_radius)
+        )
         if fresh:
             sims.shape = (batch, n, dt, has_robot)
             sims.radius = state.radius.copy()
@@ -135,24 +145,44 @@ class Rvo2Crowds:
             sims.sims = [None] * batch
             changed = np.ones((batch, n), dtype=bool)
         else:
-            changed = (np.any(state.position != sims.position, axis=-1)
-                       | np.any(state.velocity != sims.velocity, axis=-1))
+            changed = np.any(state.position != sims.position, axis=-1) | np.any(
+                state.velocity != sims.velocity, axis=-1
+            )
         for b in range(batch):
             if fresh or (n > 0 and changed[b].all()):
-                sims.sims[b] = self._new_sim(sims.polygons, dt, state.position[b],
-                                             state.velocity[b], state.radius[b],
-                                             state.v_max[b], robot_radius[b], has_robot)
+                sims.sims[b] = self._new_sim(
+                    sims.polygons,
+                    dt,
+                    state.position[b],
+                    state.velocity[b],
+                    state.radius[b],
+                    state.v_max[b],
+                    robot_radius[b],
+                    has_robot,
+                )
                 continue
             sim = sims.sims[b]
             for i in np.flatnonzero(changed[b]):
-                sim.set_agent_position(int(i), (float(state.position[b, i, 0]),
-                                                float(state.position[b, i, 1])))
-                sim.set_agent_velocity(int(i), (float(state.velocity[b, i, 0]),
-                                                float(state.velocity[b, i, 1])))
+                sim.set_agent_position(
+                    int(i), (float(state.position[b, i, 0]), float(state.position[b, i, 1]))
+                )
+                sim.set_agent_velocity(
+                    int(i), (float(state.velocity[b, i, 0]), float(state.velocity[b, i, 1]))
+                )
         return sims
 
-    def advance(self, state, n_substeps, dt, obstacles: PackedObstacles, drive, robot,
-                has_robot, recorder, min_dist) -> None:
+    def advance(
+        self,
+        state,
+        n_substeps,
+        dt,
+        obstacles: PackedObstacles,
+        drive,
+        robot,
+        has_robot,
+        recorder,
+        min_dist,
+    ) -> None:
         """Advance the crowds in place (the contract of ``MotionModel.advance``)."""
         sims = self._sync(state, dt, obstacles, robot, has_robot)
         p = self.params
@@ -201,12 +231,29 @@ class Rvo2Crowds:
                         vel[b, i] = sim.get_agent_velocity(i).to_tuple()
             if recording:
                 update_velocity_heading(vel, state.heading, state.angular_velocity, dt, 0, batch)
-            finish_substeps(s, 0, batch, pos, vel, state.heading, state.angular_velocity,
-                            robot.position, robot.velocity, robot.radius, state.radius, dt,
-                            has_robot, min_dist, recorder.position, recorder.velocity,
-                            recorder.heading, recorder.angular_velocity)
+            finish_substeps(
+                s,
+                0,
+                batch,
+                pos,
+                vel,
+                state.heading,
+                state.angular_velocity,
+                robot.position,
+                robot.velocity,
+                robot.radius,
+                state.radius,
+                dt,
+                has_robot,
+                min_dist,
+                recorder.position,
+                recorder.velocity,
+                recorder.heading,
+                recorder.angular_velocity,
+            )
         if not recording and n_substeps > 0:
-            update_velocity_heading(vel, state.heading, state.angular_velocity, n_substeps * dt,
-                                    0, batch)
+            update_velocity_heading(
+                vel, state.heading, state.angular_velocity, n_substeps * dt, 0, batch
+            )
         sims.position = pos.copy()
         sims.velocity = vel.copy()

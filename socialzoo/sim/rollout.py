@@ -55,8 +55,12 @@ def rollout(
     _check_outside_obstacles(state.position, packed, batched)
     motion.prepare(state)
     recorder = Recorder.allocate(int(steps), state.batch_size, state.n_agents)
-    initial = (state.position.copy(), state.velocity.copy(), state.heading.copy(),
-               state.angular_velocity.copy())
+    initial = (
+        state.position.copy(),
+        state.velocity.copy(),
+        state.heading.copy(),
+        state.angular_velocity.copy(),
+    )
     motion.advance(state, int(steps), float(dt), packed, recorder=recorder)
     out = {
         "position": np.concatenate([initial[0][None], recorder.position]),
@@ -69,8 +73,7 @@ def rollout(
     return out
 
 
-def _check_outside_obstacles(position: np.ndarray, packed: PackedObstacles,
-                             batched: bool) -> None:
+def _check_outside_obstacles(position: np.ndarray, packed: PackedObstacles, batched: bool) -> None:
     """ValueError naming the first agent whose centre lies inside a circle or polygon."""
     points = position.reshape(-1, 2)
     n_agents = position.shape[-2]
@@ -85,7 +88,8 @@ def _check_outside_obstacles(position: np.ndarray, packed: PackedObstacles,
         ax, ay, bx, by = (edges[:, i][None] for i in range(4))
         px, py = points[:, 0:1], points[:, 1:2]
         crosses = ((ay > py) != (by > py)) & (
-            px < ax + (py - ay) * (bx - ax) / np.where(by == ay, 1.0, by - ay))
+            px < ax + (py - ay) * (bx - ax) / np.where(by == ay, 1.0, by - ay)
+        )
         hit = crosses.sum(axis=1) % 2 == 1
         inside.append((hit, f"polygon {k}"))
     for hit, what in inside:
@@ -93,5 +97,7 @@ def _check_outside_obstacles(position: np.ndarray, packed: PackedObstacles,
             index = int(np.flatnonzero(hit)[0])
             batch, agent = divmod(index, n_agents)
             where = f" of crowd {batch}" if batched else ""
-            raise ValueError(f"agent {agent}{where} starts inside obstacle {what} at "
-                             f"{tuple(float(v) for v in points[index])}: start it outside")
+            raise ValueError(
+                f"agent {agent}{where} starts inside obstacle {what} at "
+                f"{tuple(float(v) for v in points[index])}: start it outside"
+            )

@@ -67,21 +67,89 @@ def update_velocity_heading(vel, heading, omega, elapsed, b0, b1):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _sfm_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, pref_given,
-               robot_pos, robot_vel, robot_radius, robot_visible, has_robot,
-               circles, edges, edge_owner, polyline_closed,
-               n_substeps, dt, mass, tau, a, b, c, d, k1, k2, obstacle_mean,
-               min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+def _sfm_chunk(
+    b0,
+    b1,
+    pos,
+    vel,
+    heading,
+    omega,
+    goal,
+    radius,
+    v_max,
+    pref_vel,
+    pref_given,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    robot_visible,
+    has_robot,
+    circles,
+    edges,
+    edge_owner,
+    polyline_closed,
+    n_substeps,
+    dt,
+    mass,
+    tau,
+    a,
+    b,
+    c,
+    d,
+    k1,
+    k2,
+    obstacle_mean,
+    min_robot_dist,
+    rec_pos,
+    rec_vel,
+    rec_heading,
+    rec_omega,
+):
     """Advance crowds b0..b1-1 by ``n_substeps`` SFM substeps in place."""
     n = pos.shape[1]
     force = np.empty((pos.shape[0], n, 2))
     buffers = pair_buffers(b1 - b0, n, has_robot)
     recording = rec_pos.shape[0] > 0
     for s in range(n_substeps):
-        interaction_forces(pos, vel, radius, robot_pos, robot_vel, robot_radius, robot_visible,
-                           has_robot, a, b, c, d, k1, k2, buffers, force, b0, b1)
-        add_obstacle_forces(pos, vel, radius, circles, edges, edge_owner, polyline_closed,
-                            a, b, c, d, k1, k2, obstacle_mean, force, b0, b1)
+        interaction_forces(
+            pos,
+            vel,
+            radius,
+            robot_pos,
+            robot_vel,
+            robot_radius,
+            robot_visible,
+            has_robot,
+            a,
+            b,
+            c,
+            d,
+            k1,
+            k2,
+            buffers,
+            force,
+            b0,
+            b1,
+        )
+        add_obstacle_forces(
+            pos,
+            vel,
+            radius,
+            circles,
+            edges,
+            edge_owner,
+            polyline_closed,
+            a,
+            b,
+            c,
+            d,
+            k1,
+            k2,
+            obstacle_mean,
+            force,
+            b0,
+            b1,
+        )
         for bi in range(b0, b1):
             for i in range(n):
                 # written out, not a helper taking the arrays: passing arrays to an inlined
@@ -91,9 +159,14 @@ def _sfm_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, 
                     vdy = pref_vel[bi, i, 1]
                     active = True
                 else:
-                    vdx, vdy, active = desired_velocity(pos[bi, i, 0], pos[bi, i, 1],
-                                                        goal[bi, i, 0], goal[bi, i, 1],
-                                                        v_max[bi, i], radius[bi, i])
+                    vdx, vdy, active = desired_velocity(
+                        pos[bi, i, 0],
+                        pos[bi, i, 1],
+                        goal[bi, i, 0],
+                        goal[bi, i, 1],
+                        v_max[bi, i],
+                        radius[bi, i],
+                    )
                 vx = vel[bi, i, 0]
                 vy = vel[bi, i, 1]
                 fx = force[bi, i, 0]
@@ -115,9 +188,26 @@ def _sfm_chunk(b0, b1, pos, vel, heading, omega, goal, radius, v_max, pref_vel, 
                 vel[bi, i, 1] = nvy
         if recording:
             update_velocity_heading(vel, heading, omega, dt, b0, b1)
-        finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
-                       radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
-                       rec_omega)
+        finish_substeps(
+            s,
+            b0,
+            b1,
+            pos,
+            vel,
+            heading,
+            omega,
+            robot_pos,
+            robot_vel,
+            robot_radius,
+            radius,
+            dt,
+            has_robot,
+            min_robot_dist,
+            rec_pos,
+            rec_vel,
+            rec_heading,
+            rec_omega,
+        )
     if not recording and n_substeps > 0:
         update_velocity_heading(vel, heading, omega, n_substeps * dt, b0, b1)
 

@@ -84,15 +84,16 @@ class CrowdState:
 
     def slot(self, b: int) -> CrowdState:
         """Crowd ``b`` alone (B = 1), as views of this state's arrays."""
-        return CrowdState(**{k: v[b:b + 1] for k, v in self.__dict__.items()})
+        return CrowdState(**{k: v[b : b + 1] for k, v in self.__dict__.items()})
 
     def reset_agents(self, crowd: int, mask: np.ndarray) -> None:
         """Teleported agents of one crowd (bool mask [N]) restart at rest, facing their goal."""
         mask = np.asarray(mask, dtype=np.bool_)
         to_goal = self.goal[crowd] - self.position[crowd]
         np.copyto(self.heading[crowd], atan2(to_goal[:, 1], to_goal[:, 0]), where=mask)
-        _stop_agents(mask, self.velocity[crowd], self.body_velocity[crowd],
-                     self.angular_velocity[crowd])
+        _stop_agents(
+            mask, self.velocity[crowd], self.body_velocity[crowd], self.angular_velocity[crowd]
+        )
 
     @classmethod
     def from_init(cls, init: Mapping[str, npt.ArrayLike]) -> CrowdState:
@@ -188,7 +189,7 @@ class Drive:
 
     def slot(self, b: int) -> Drive:
         """Crowd ``b``'s drive alone (B = 1), as views."""
-        return Drive(self.pref_velocity[b:b + 1], self.given[b:b + 1])
+        return Drive(self.pref_velocity[b : b + 1], self.given[b : b + 1])
 
 
 @dataclass
@@ -210,22 +211,31 @@ class RobotState:
 
     # written out (the dataclass keeps it) so that the argument may be None while the
     # attribute is always an array
-    def __init__(self, position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
-                 visible: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        position: np.ndarray,
+        velocity: np.ndarray,
+        radius: np.ndarray,
+        visible: np.ndarray | None = None,
+    ) -> None:
         self.position = position
         self.velocity = velocity
         self.radius = radius
-        self.visible = np.ones(position.shape[0], dtype=np.bool_) if visible is None \
-            else visible
+        self.visible = np.ones(position.shape[0], dtype=np.bool_) if visible is None else visible
 
     def slot(self, b: int) -> RobotState:
         """Crowd ``b``'s robot alone (B = 1), as views."""
-        return RobotState(self.position[b:b + 1], self.velocity[b:b + 1],
-                          self.radius[b:b + 1], self.visible[b:b + 1])
+        return RobotState(
+            self.position[b : b + 1],
+            self.velocity[b : b + 1],
+            self.radius[b : b + 1],
+            self.visible[b : b + 1],
+        )
 
     def copy(self) -> RobotState:
-        return RobotState(self.position.copy(), self.velocity.copy(), self.radius.copy(),
-                          self.visible.copy())
+        return RobotState(
+            self.position.copy(), self.velocity.copy(), self.radius.copy(), self.visible.copy()
+        )
 
     @classmethod
     def absent(cls, batch_size: int) -> RobotState:
@@ -250,14 +260,14 @@ class Recorder:
     @classmethod
     def empty(cls) -> Recorder:
         """A zero-length recorder: the kernels skip recording."""
-        return cls(np.empty((0, 0, 0, 2)), np.empty((0, 0, 0, 2)), np.empty((0, 0, 0)),
-                   np.empty((0, 0, 0)))
+        return cls(
+            np.empty((0, 0, 0, 2)), np.empty((0, 0, 0, 2)), np.empty((0, 0, 0)), np.empty((0, 0, 0))
+        )
 
     @classmethod
     def allocate(cls, n_substeps: int, batch_size: int, n_agents: int) -> Recorder:
         shape = (n_substeps, batch_size, n_agents)
-        return cls(np.empty(shape + (2,)), np.empty(shape + (2,)), np.empty(shape),
-                   np.empty(shape))
+        return cls(np.empty(shape + (2,)), np.empty(shape + (2,)), np.empty(shape), np.empty(shape))
 
     @property
     def active(self) -> bool:

@@ -40,8 +40,25 @@ def set_sim_threads(threads: int) -> None:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def finish_substep(b, s, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius, radius,
-                   dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading, rec_omega):
+def finish_substep(
+    b,
+    s,
+    pos,
+    vel,
+    heading,
+    omega,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    radius,
+    dt,
+    has_robot,
+    min_robot_dist,
+    rec_pos,
+    rec_vel,
+    rec_heading,
+    rec_omega,
+):
     """Per-crowd form of :func:`finish_substeps` for kernels that loop crowd by crowd:
     ``pos`` etc. are the [N, ...] arrays of crowd ``b``, ``robot_pos``/``robot_vel`` its [2]."""
     if has_robot:
@@ -64,9 +81,26 @@ def finish_substep(b, s, pos, vel, heading, omega, robot_pos, robot_vel, robot_r
 
 
 @nb.njit(cache=True, error_model="numpy")
-def finish_substeps(s, b0, b1, pos, vel, heading, omega, robot_pos, robot_vel, robot_radius,
-                   radius, dt, has_robot, min_robot_dist, rec_pos, rec_vel, rec_heading,
-                   rec_omega):
+def finish_substeps(
+    s,
+    b0,
+    b1,
+    pos,
+    vel,
+    heading,
+    omega,
+    robot_pos,
+    robot_vel,
+    robot_radius,
+    radius,
+    dt,
+    has_robot,
+    min_robot_dist,
+    rec_pos,
+    rec_vel,
+    rec_heading,
+    rec_omega,
+):
     """For crowds b0..b1-1 after substep ``s``: move the robot (p += u dt), lower
     ``min_robot_dist[b]`` to the smallest robot-human surface distance (m, negative when
     overlapping), and fill the recorder when it is not empty."""
