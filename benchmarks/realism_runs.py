@@ -3,7 +3,7 @@ left-out scene with the defaults and the fit), the all-scene fits shipped as
 conf/human_model/<model>_ethucy.yaml, the baselines and, with ``--scene-mode``, the models
 with everyone simulated.
 
-    python benchmarks/realism_runs.py --data ../shared/data/ethucy --out /tmp/realism
+    python benchmarks/realism_runs.py --data DIR --out /tmp/realism
     python -m socialzoo.realism report --results /tmp/realism --out docs/realism.md
 
 Each run is one ``python -m socialzoo.realism`` command writing one JSON file into

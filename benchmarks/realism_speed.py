@@ -4,7 +4,7 @@ ETH/UCY scene (replayed neighbours, 0.01 s substeps, all windows of a recording 
 Per recording: windows, wall and CPU seconds of ``predict`` (after a JIT warm-up on a
 few windows), windows per CPU second. Prints a table; ``--out`` writes JSON.
 
-    python benchmarks/realism_speed.py --data ../shared/data/ethucy --model sfm hsfm orca
+    python benchmarks/realism_speed.py --data DIR --model sfm hsfm orca
 """
 
 from __future__ import annotations

@@ -118,3 +118,13 @@ def test_a_cards_test_table_is_replaced_not_repeated_and_survives_shipping(tmp_p
     ship(run, dest)  # shipping again rewrites the card but keeps the report's table
     assert "0.00 (0/1)" in card.read_text()
     assert card.read_text().startswith("# SARL, trained in CC with 5 SFM humans (seed 3)")
+
+
+def test_a_card_never_names_a_machine_path(tmp_path, monkeypatch):
+    from socialzoo.experiments.model_card import _run_label
+
+    monkeypatch.chdir(tmp_path)
+    assert _run_label(tmp_path / "runs" / "train" / "a") == "runs/train/a"
+    outside = Path("/elsewhere/work/runs/study/train/sarl_hs_orca_n5_s0")
+    assert _run_label(outside) == "runs/study/train/sarl_hs_orca_n5_s0"
+    assert _run_label(Path("/elsewhere/sarl_run")) == "sarl_run"
