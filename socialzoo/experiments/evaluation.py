@@ -24,7 +24,6 @@ import atexit
 import concurrent.futures as futures
 import csv
 import io
-import json
 import math
 import multiprocessing
 import multiprocessing.connection
@@ -40,7 +39,7 @@ import numpy as np
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.metrics import METRIC_NAMES, aggregate
 from socialzoo.metrics.crowd import CROWD_METRICS, aggregate_crowd, crowd_metrics
-from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text, write_json
 from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
     RunIdentity,
@@ -469,17 +468,7 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
                            "seed_offset": setting.seed_offset},
                **summary_stamp(identity, len(rows)),
                **summarize_rows(rows)}
-    atomic_write_text(run_dir / "summary.json", json.dumps(_jsonable(summary), indent=2))
+    write_json(run_dir / "summary.json", summary)
     return summary
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float | np.floating):
-        return None if math.isnan(value) else float(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    return value

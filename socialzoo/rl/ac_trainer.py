@@ -41,9 +41,9 @@ from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
 from socialzoo.rl.run_base import RunBase
-from socialzoo.rl.run_log import RunLog, _write_csv, summarize
-from socialzoo.rl.settings import TrainSettings, _plain
-from socialzoo.utils.io import atomic_write_text
+from socialzoo.rl.run_log import RunLog, _write_csv
+from socialzoo.rl.settings import TrainSettings
+from socialzoo.utils.io import atomic_write_text, plain
 
 
 def _demonstrations(settings: TrainSettings, indices: list[int]) -> list[EpisodeData]:
@@ -62,7 +62,7 @@ class ActorCriticTrainer(RunBase):
         self.s = settings
         self.run_dir = Path(run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
-        self.config = _plain(dict(config)) if config is not None else settings.to_dict()
+        self.config = plain(dict(config)) if config is not None else settings.to_dict()
         self.progress = progress
         self.tensorboard = tensorboard
         self.timings = {"il_collect": 0.0, "il_train": 0.0, "rl_collect": 0.0,
@@ -144,19 +144,12 @@ class ActorCriticTrainer(RunBase):
         atomic_write_text(self.run_dir / "il_summary.json", json.dumps(summary, indent=2))
 
     def validate(self, log: RunLog) -> None:
-        t = self.s.train
         t0 = time.perf_counter()
-        rollout = self.learner.collect(range(t.val_episodes), phase="val", greedy=True)
+        rollout = self.learner.collect(range(self.s.train.val_episodes), phase="val",
+                                       greedy=True)
         self.timings["validation"] += time.perf_counter() - t0
-        summary = summarize(rollout.episodes)
-        tag = self.episode
-        self.last_validation = {"episode": tag, **summary}
-        log.validation({"episode": tag, **{k: summary[k] for k in
-                                           ("success", "collision", "timeout", "return",
-                                            "time_to_goal")}})
-        if summary["return"] > self.best_return:
-            self.best_return, self.best_episode = summary["return"], tag
-            save_checkpoint(self.ckpt_dir / "best.pt", self._payload(training=False))
+        self._record_validation(self.episode, rollout.episodes, log,
+                                lambda validation: self._payload(training=False))
 
     def _rl(self, log: RunLog) -> None:
         t, ac = self.s.train, self.s.ac
@@ -217,14 +210,11 @@ class ActorCriticTrainer(RunBase):
         n = self.s.final_eval_episodes
         if not n:
             return {"episodes": 0}
-        best = load_checkpoint(self.ckpt_dir / "best.pt")
-        net = build_network(self.s.network_spec())
-        net.load_state_dict(best["weights"])
+        net, episode = self._best_network()
         tester = ActorCriticLearner(net, self.s.env, self.s.ac, seed=self.s.seed,
                                     device=self.s.device)
         rollout = tester.collect(range(n), phase="test", greedy=True)
-        return {"checkpoint": "best.pt", "checkpoint_episode": best["episode"],
-                **summarize(rollout.episodes)}
+        return self._final_summary(episode, rollout.episodes)
 
     def _train(self, resumed: bool) -> dict:
         last = self.ckpt_dir / "last.pt"
@@ -241,8 +231,7 @@ class ActorCriticTrainer(RunBase):
             if self.s.train.val_episodes and self.best_episode is None:
                 self.validate(log)
             save_checkpoint(last, self._payload(training=True))
-            if not (self.ckpt_dir / "best.pt").exists():
-                save_checkpoint(self.ckpt_dir / "best.pt", self._payload(training=False))
+            self._ensure_best()
             return self._final_eval()
         finally:
             log.close()

@@ -20,7 +20,6 @@ human_checkpoint=PATH)``.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from collections import deque
@@ -42,16 +41,11 @@ from socialzoo.networks.crowd_actor import (
 )
 from socialzoo.rl.mappo import advantages, build_actor, build_critic, build_loss
 from socialzoo.rl.run_base import TrainingRun
+from socialzoo.rl.run_log import CsvTable
 from socialzoo.rl.settings import HumanTrainSettings  # noqa: F401  (re-exported: its earlier home)
 from socialzoo.utils.devices import cpu_copy, resolve_device
-from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.run_dirs import (
-    CONFIG_SECTIONS,
-    RunIdentity,
-    RunMismatch,
-    config_diff,
-    summary_stamp,
-)
+from socialzoo.utils.io import plain
+from socialzoo.utils.run_dirs import CONFIG_SECTIONS, RunIdentity, config_diff
 
 CSV_FIELDS = ("iteration", "frames", "reward_per_step", "episodes", "success", "arrival",
               "episode_return", "loss_objective", "loss_critic", "entropy", "fps")
@@ -102,11 +96,10 @@ class HumanTrainer(TrainingRun):
     def _actor_mlp(self):
         return self.actor.module[0].module[0]  # ProbabilisticActor -> TDModule -> Sequential
 
-    def _save(self, name: str, training: bool) -> Path:
-        path = self.run_dir / "checkpoints" / name
+    def _save(self, path: Path, training: bool) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
         payload: dict[str, Any] = {
-            "env": _plain(dataclasses.asdict(self.s.env)), "config": _plain(self.config),
+            "env": plain(dataclasses.asdict(self.s.env)), "config": plain(self.config),
             "episode": self.iteration, "validation": self.history[-1] if self.history else None,
             "critic": self.s.critic, "training": None,
             "identity": {"hash": self.s.identity().hash,
@@ -128,21 +121,12 @@ class HumanTrainer(TrainingRun):
                               n_agents=self.n_agents, payload=payload)
         return path
 
-    def _resume(self) -> None:
-        path = self.run_dir / "checkpoints" / "last.pt"
-        data = load_human_checkpoint(path)
+    def _restore(self, data: dict) -> None:
+        """Continue from a ``last.pt`` :meth:`_start` checked to be this run's."""
+        path = self.last_path
         state = data.get("training")
         if not state:
             raise ValueError(f"{str(path)!r} holds no training state to resume from")
-        stored = data.get("identity")
-        if stored is not None:
-            diff = RunIdentity("learned_humans", stored["fields"]).diff(self.s.identity())
-        else:  # a checkpoint from before identity records: its config, field by field
-            sections, ignore, _ = CONFIG_SECTIONS["learned_humans"]
-            diff = config_diff(data.get("config") or {}, self.config, sections, ignore)
-        if diff:
-            raise RunMismatch(f"cannot resume {str(path)!r}: it was trained with other "
-                              f"options: " + "; ".join(diff))
         dims = data["network"]["dims"]
         mine = {"n_neighbors": self.s.n_neighbors, "hidden": list(self.s.hidden),
                 "n_agents": self.n_agents}
@@ -160,7 +144,6 @@ class HumanTrainer(TrainingRun):
         torch.set_rng_state(state["torch_rng"])
         if self.device.type == "cuda" and state.get("cuda_rng") is not None:
             torch.cuda.set_rng_state(state["cuda_rng"], self.device)
-        self._rewrite_csv()  # drop rows logged after the checkpoint (they are redone)
 
     # -- training ---------------------------------------------------------------------------
 
@@ -169,6 +152,7 @@ class HumanTrainer(TrainingRun):
     LABEL = "a learned-crowd run"
     RESULT_FILES = ("checkpoints/last.pt", "checkpoints/best.pt", "iterations.csv",
                     "summary.json")
+    STALE_ON_FRESH = ("checkpoints/best.pt", "iterations.csv")
 
     def _load_last(self, path: Path) -> dict:
         return load_human_checkpoint(path)
@@ -178,12 +162,12 @@ class HumanTrainer(TrainingRun):
         torch.set_num_threads(s.threads)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self._segment_start = time.perf_counter()
-        if resume and (self.run_dir / "checkpoints" / "last.pt").is_file():
-            self._resume()
-        else:  # a fresh run: no best.pt of an earlier attempt, no rows past the start
-            for stale in ("checkpoints/best.pt", "iterations.csv"):
-                if (self.run_dir / stale).exists():
-                    (self.run_dir / stale).unlink()
+        last = self._start(resume)
+        table = CsvTable(self.run_dir / "iterations.csv", CSV_FIELDS, self.history)
+        if last is not None:
+            self._restore(last)
+            table.rows = self.history
+            table.flush()  # the checkpoint's rows: those logged after it are redone
         env = HumanGroupEnv(s.env, batch_size=s.n_envs, seed=s.seed + 1000 * self.iteration,
                             n_neighbors=s.n_neighbors, robot_policy=_robot_policy(s))
         frames = s.n_envs * s.steps_per_batch
@@ -208,32 +192,29 @@ class HumanTrainer(TrainingRun):
                 row.update(losses, iteration=self.iteration, frames=self.frames,
                            fps=frames / max(now - last, 1e-9))
                 last = now
-                self.history.append(row)
-                self._append_csv(row)
+                table.append(row)  # self.history: the table's rows
+                table.flush()
                 score = (row["success"], row["episode_return"])
                 if row["episodes"] and not any(map(math.isnan, score)) and score > self.best:
                     self.best = score
-                    self._save("best.pt", training=False)
+                    self._save(self.best_path, training=False)
                 if self.iteration % s.checkpoint_interval == 0 or self.iteration == s.iterations:
-                    self._save("last.pt", training=True)
+                    self._save(self.last_path, training=True)
                 if self.progress:
                     print(f"iter {self.iteration}/{s.iterations} reward/step "
                           f"{row['reward_per_step']:.3f} success {row['success']:.2f} "
                           f"({row['episodes']:.0f} eps) {row['fps']:.0f} fps", flush=True)
             collector.shutdown()
-        if not (self.run_dir / "checkpoints" / "best.pt").is_file():
-            self._save("best.pt", training=False)
-        self._save("last.pt", training=True)
+        if not self.best_path.is_file():
+            self._save(self.best_path, training=False)
+        self._save(self.last_path, training=True)
         wall = self.wall_time + time.perf_counter() - self._segment_start
-        evaluation = evaluate_crowd(self.run_dir / "checkpoints" / "best.pt", s.env,
-                                    s.eval_episodes, s.seed + 1_000_000, s.n_envs,
-                                    robot_policy=_robot_policy(s)) if s.eval_episodes else {}
-        summary = {"iterations": self.iteration, "frames": self.frames, "wall_time_s": wall,
-                   **summary_stamp(s.identity(), len(self.history)),
-                   "best": list(self.best), "final_evaluation": evaluation}
-        atomic_write_text(self.run_dir / "summary.json",
-                          json.dumps(_json_safe(_plain(summary)), indent=2, allow_nan=False))
-        return summary
+        evaluation = evaluate_crowd(self.best_path, s.env, s.eval_episodes, s.seed + 1_000_000,
+                                    s.n_envs, robot_policy=_robot_policy(s)) \
+            if s.eval_episodes else {}
+        return self._write_summary({"iterations": self.iteration, "frames": self.frames,
+                                    "wall_time_s": wall, "best": list(self.best),
+                                    "final_evaluation": evaluation}, len(self.history))
 
     def _statistics(self, batch, returns: torch.Tensor, recent: deque) -> dict[str, float]:
         """Per-iteration numbers; ``returns`` [B, N] carries the running episode returns
@@ -280,20 +261,6 @@ class HumanTrainer(TrainingRun):
                 count += 1
         return {k: v / max(count, 1) for k, v in totals.items()}
 
-    def _append_csv(self, row: dict[str, float]) -> None:
-        path = self.run_dir / "iterations.csv"
-        new = not path.is_file() or row["iteration"] == 1
-        with open(path, "w" if new else "a", encoding="utf-8") as f:
-            if new:
-                f.write(",".join(CSV_FIELDS) + "\n")
-            f.write(_csv_line(row))
-
-    def _rewrite_csv(self) -> None:
-        """``iterations.csv`` as of the restored checkpoint (one row per iteration in
-        ``history``), written atomically."""
-        text = ",".join(CSV_FIELDS) + "\n" + "".join(_csv_line(r) for r in self.history)
-        atomic_write_text(self.run_dir / "iterations.csv", text)
-
 
 @torch.no_grad()
 def evaluate_crowd(checkpoint: str | Path, env_config: EnvConfig, episodes: int, seed: int,
@@ -334,17 +301,6 @@ def evaluate_crowd(checkpoint: str | Path, env_config: EnvConfig, episodes: int,
             "human_arrival": float(np.nanmean(table[:, 1])),
             "human_time_to_goal": float(ttg.mean()) if ttg.size else math.nan,
             "humans_collided": float(np.nanmean(table[:, 3]))}
-
-
-def _json_safe(value: Any) -> Any:
-    """NaN and infinities as None (JSON has no NaN)."""
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def settings_from_config(cfg) -> HumanTrainSettings:
@@ -394,21 +350,6 @@ def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIden
         saved = load_human_checkpoint(last).get("config") or {}
         problems += [f"last.pt {d}" for d in config_diff(saved, config, sections, ignore)]
     return settings.identity(), problems
-
-
-def _csv_line(row: Mapping[str, float]) -> str:
-    return ",".join(f"{row.get(k, math.nan):.6g}" for k in CSV_FIELDS) + "\n"
-
-
-def _plain(value: Any) -> Any:
-    """Plain Python values (dicts, lists, numbers, strings) for checkpoints and JSON."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 __all__ = ["HumanTrainSettings", "HumanTrainer", "evaluate_crowd", "settings_from_config",

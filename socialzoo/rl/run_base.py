@@ -1,24 +1,25 @@
-"""What every training run shares: its run directory (identity, lock, resume), the
-final evaluation and the summary."""
+"""What every training run shares: its run directory (identity, lock, resume from a checked
+``last.pt``, stale files of an earlier attempt), ``best.pt`` and ``summary.json``; and what
+the robot trainers share besides (validation, the final evaluation, the summary's fields)."""
 
 from __future__ import annotations
 
 import abc
 import dataclasses
-import json
-import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
-from socialzoo.networks.checkpoint import load_checkpoint
+from socialzoo.networks.checkpoint import load_checkpoint, save_checkpoint
+from socialzoo.networks.registry import build_network
 from socialzoo.rl.episodes import episode_seed
-from socialzoo.rl.settings import TrainSettings, _plain
+from socialzoo.rl.run_log import VALIDATION_COLUMNS, RunLog, summarize
+from socialzoo.rl.settings import TrainSettings
 from socialzoo.utils.devices import cpu_copy
-from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.io import plain, write_json
 from socialzoo.utils.machine import StealMeter
 from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
@@ -48,6 +49,8 @@ class TrainingRun(abc.ABC):
     LABEL: str = "a training run"
     #: Files that mean a run directory holds such a run.
     RESULT_FILES: tuple[str, ...] = ()
+    #: Files of an earlier attempt a fresh run removes (its other files it rewrites).
+    STALE_ON_FRESH: tuple[str, ...] = ("checkpoints/best.pt",)
 
     s: Any
     run_dir: Path
@@ -85,6 +88,52 @@ class TrainingRun(abc.ABC):
         if identity is None:
             return ["config.yaml is missing"]
         return RunIdentity(self.KIND, identity["fields"]).diff(self.s.identity())
+
+    @property
+    def last_path(self) -> Path:
+        """``checkpoints/last.pt``: the state a resumed run continues from."""
+        return self.run_dir / "checkpoints" / "last.pt"
+
+    @property
+    def best_path(self) -> Path:
+        """``checkpoints/best.pt``: the run's best weights so far."""
+        return self.run_dir / "checkpoints" / "best.pt"
+
+    def _start(self, resume: bool) -> dict | None:
+        """The checked ``last.pt`` to continue from (``resume`` and one exists: it must be
+        this run's, :meth:`_check_resume`); otherwise None, once the files an earlier
+        attempt left (``STALE_ON_FRESH``) are removed."""
+        if resume and self.last_path.is_file():
+            data = self._load_last(self.last_path)
+            self._check_resume(data)
+            return data
+        for name in self.STALE_ON_FRESH:
+            (self.run_dir / name).unlink(missing_ok=True)
+        return None
+
+    def _check_resume(self, data: dict) -> None:
+        """RunMismatch naming each differing field when ``last.pt`` is another setting's:
+        by its identity record and by its config (a run given no config is checked by
+        its identity alone)."""
+        diff = []
+        stored = data.get("identity")
+        if stored is not None:
+            diff += RunIdentity(self.KIND, stored["fields"]).diff(self.s.identity())
+        saved = data.get("config")
+        if saved and self.config:
+            sections, ignore, _ = CONFIG_SECTIONS[self.KIND]
+            diff += [d for d in config_diff(saved, self.config, sections, ignore)
+                     if d not in diff]
+        if diff:
+            raise RunMismatch(f"cannot resume {str(self.last_path)!r}: it was trained with "
+                              f"other options: " + "; ".join(diff))
+
+    def _write_summary(self, summary: dict, rows: int) -> dict:
+        """``summary.json``: ``summary`` stamped with the run's identity and the number of
+        logged rows it covers (:func:`socialzoo.utils.run_dirs.summary_stamp`)."""
+        summary = {**summary, **summary_stamp(self.s.identity(), rows)}
+        write_json(self.run_dir / "summary.json", summary)
+        return summary
 
     @abc.abstractmethod
     def _load_last(self, path: Path) -> dict:
@@ -139,43 +188,23 @@ class RunBase(TrainingRun):
             self.run_dir.mkdir(parents=True, exist_ok=True)
             t_start = time.perf_counter()
             steal = StealMeter()
-            last = self.ckpt_dir / "last.pt"
-            resumed = False
-            if resume and last.exists():
-                self._restore(load_checkpoint(last))
-                resumed = True
-            elif (self.ckpt_dir / "best.pt").exists():  # a fresh run: no stale best.pt
-                (self.ckpt_dir / "best.pt").unlink()
-            final = self._train(resumed)
+            last = self._start(resume)
+            if last is not None:
+                self._restore(last)
+            final = self._train(resumed=last is not None)
             self.timings["total_this_session"] = time.perf_counter() - t_start
             self.timings["cpu_steal_fraction_this_session"] = steal.fraction()
-            summary = {"policy": self.s.policy, "episodes": self.episode,
-                       **summary_stamp(self.s.identity(), self.episode),
-                       "best_validation_return": None if self.best_episode is None
-                       else self.best_return,
-                       "best_episode": self.best_episode, "final_evaluation": final,
-                       "timings_s": self.timings}
-            atomic_write_text(self.run_dir / "summary.json",
-                              json.dumps(_jsonable(summary), indent=2))
-            return summary
+            return self._write_summary(
+                {"policy": self.s.policy, "episodes": self.episode,
+                 "best_validation_return": None if self.best_episode is None
+                 else self.best_return,
+                 "best_episode": self.best_episode, "final_evaluation": final,
+                 "timings_s": self.timings}, self.episode)
         finally:
             set_sim_threads(sim_threads)
 
     def _training_state(self, data: dict) -> dict:
-        """The resume state of a ``last.pt`` after checking it belongs to this run."""
-        stored = data.get("identity")
-        if stored is not None:
-            diff = RunIdentity("train", stored["fields"]).diff(self.s.identity())
-            if diff:
-                raise RunMismatch("resume=true with options that differ from the "
-                                  "checkpoint's: " + "; ".join(diff))
-        saved = data.get("config")
-        if saved is not None:
-            sections, ignore, _ = CONFIG_SECTIONS["train"]
-            diff = config_diff(saved, self.config, sections, ignore)
-            if diff:
-                raise RunMismatch("resume=true with options that differ from the checkpoint's: "
-                                  + "; ".join(diff))
+        """The resume state of a ``last.pt`` (checked to be this run's by :meth:`_start`)."""
         if data["network"] != self.s.network_spec():
             raise ValueError(f"checkpoint network {data['network']} differs from this run's "
                              f"{self.s.network_spec()}")
@@ -184,15 +213,52 @@ class RunBase(TrainingRun):
             raise ValueError("checkpoint has no training state (best.pt?): resume from last.pt")
         return tr
 
+    # -- validation, best.pt and the final evaluation ----------------------------------------
+
+    def _record_validation(self, tag: int, rows: list[dict], log: RunLog,
+                           best_payload: Callable[[dict], dict]) -> None:
+        """Log a validation of the weights of episode ``tag`` (its episode summaries
+        ``rows``); a return above the best so far makes them ``best.pt``
+        (``best_payload(validation)`` builds its checkpoint)."""
+        summary = summarize(rows)
+        validation = {"episode": tag, **summary}
+        self.last_validation = validation
+        log.validation({"episode": tag, **{k: summary[k] for k in VALIDATION_COLUMNS[1:]}})
+
+        if summary["return"] > self.best_return:
+            self.best_return, self.best_episode = summary["return"], tag
+            save_checkpoint(self.best_path, best_payload(validation))
+
+    def _ensure_best(self) -> None:
+        """``best.pt`` of the current weights when no validation wrote one."""
+        if not self.best_path.exists():
+            save_checkpoint(self.best_path, self._payload(training=False))
+
+    def _best_network(self) -> tuple[torch.nn.Module, int]:
+        """(network with ``best.pt``'s weights, the episode they are from)."""
+        best = load_checkpoint(self.best_path)
+        network = build_network(self.s.network_spec())
+        network.load_state_dict(best["weights"])
+        return network, int(best["episode"])
+
+    @staticmethod
+    def _final_summary(episode: int, rows: list[dict]) -> dict:
+        """The final evaluation's summary: ``best.pt`` (from ``episode``) over ``rows``."""
+        return {"checkpoint": "best.pt", "checkpoint_episode": episode, **summarize(rows)}
+
     def _checkpoint_payload(self) -> dict:
         """The checkpoint fields every run writes (``training`` filled in by ``last.pt``)."""
         identity = self.s.identity()
         return {"policy": self.s.policy, "network": self.s.network_spec(),
                 "identity": {"hash": identity.hash, "fields": dict(identity.fields)},
                 "weights": cpu_copy(dict(self.network.state_dict())),
-                "env": _plain(dataclasses.asdict(self.s.env)), "config": self.config,
+                "env": plain(dataclasses.asdict(self.s.env)), "config": self.config,
                 "episode": self.episode, "validation": self.last_validation,
                 "training": None}
+
+    @abc.abstractmethod
+    def _payload(self, training: bool) -> dict:
+        """A checkpoint of the current weights (with the resume state when ``training``)."""
 
     @abc.abstractmethod
     def _restore(self, data: dict) -> None:
@@ -202,14 +268,3 @@ class RunBase(TrainingRun):
     def _train(self, resumed: bool) -> dict:
         """Imitation (unless resumed) and RL; returns the final evaluation summary."""
 
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float):
-        return None if math.isnan(value) or math.isinf(value) else value
-    if isinstance(value, np.floating | np.integer):
-        return _jsonable(value.item())
-    return value

@@ -1,5 +1,6 @@
-"""What a training run writes as it goes: ``episodes.csv``, ``validation.csv``,
-``il.csv`` (and TensorBoard when asked), and the summary of a block of episodes."""
+"""What a training run writes as it goes: its CSV tables (``episodes.csv``,
+``validation.csv``, ``il.csv``, the crowd trainer's ``iterations.csv``), TensorBoard when
+asked, and the summary of a block of episodes."""
 
 from __future__ import annotations
 
@@ -20,16 +21,44 @@ EPISODE_COLUMNS = ("episode", "outcome", "success", "collision", "timeout", "ret
 VALIDATION_COLUMNS = ("episode", "success", "collision", "timeout", "return", "time_to_goal")
 
 
+class CsvTable:
+    """One CSV table of a run, rewritten whole and atomically on :meth:`flush`: a reader
+    never sees half a row, and a resumed run keeps exactly the rows its checkpoint covers.
+
+    Args:
+        path: the CSV file.
+        columns: its columns (other keys of a row are not written).
+        rows: the rows it starts with (e.g. those of a restored checkpoint).
+    """
+
+    def __init__(self, path: Path, columns: tuple[str, ...], rows: list[dict]) -> None:
+        self.path, self.columns, self.rows = Path(path), columns, rows
+
+    @classmethod
+    def read(cls, path: Path, columns: tuple[str, ...], before: int,
+             key: str = "episode") -> CsvTable:
+        """The table at ``path`` with its rows whose ``key`` is below ``before``: those a
+        run resumed at ``before`` keeps (the others it redoes)."""
+        return cls(path, columns, [r for r in _read_csv(path) if int(r[key]) < before])
+
+    def append(self, row: dict) -> None:
+        self.rows.append(row)
+
+    def flush(self) -> None:
+        _write_csv(self.path, self.columns, self.rows)
+
 
 class RunLog:
-    """CSV (episodes.csv, validation.csv, il.csv) and optional TensorBoard logging."""
+    """A robot trainer's ``episodes.csv`` and ``validation.csv`` (rows before
+    ``start_episode`` kept) and optional TensorBoard logging."""
 
     def __init__(self, run_dir: Path, start_episode: int, tensorboard: bool) -> None:
         self.run_dir = run_dir
-        self.rows: list[dict] = [r for r in _read_csv(run_dir / "episodes.csv")
-                                 if int(r["episode"]) < start_episode]
-        self.val_rows: list[dict] = [r for r in _read_csv(run_dir / "validation.csv")
-                                     if int(r["episode"]) < start_episode]
+        self.episodes = CsvTable.read(run_dir / "episodes.csv", EPISODE_COLUMNS,
+                                      start_episode)
+        self.validations = CsvTable.read(run_dir / "validation.csv", VALIDATION_COLUMNS,
+                                         start_episode)
+        self.rows, self.val_rows = self.episodes.rows, self.validations.rows
         self.writer = None
         if tensorboard:
             try:
@@ -63,8 +92,8 @@ class RunLog:
         self.flush()
 
     def flush(self) -> None:
-        _write_csv(self.run_dir / "episodes.csv", EPISODE_COLUMNS, self.rows)
-        _write_csv(self.run_dir / "validation.csv", VALIDATION_COLUMNS, self.val_rows)
+        self.episodes.flush()
+        self.validations.flush()
         if self.writer is not None:
             self.writer.flush()
         self._dirty = 0

@@ -17,6 +17,7 @@ from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint
 from socialzoo.rl.mappo import CRITICS
 from socialzoo.utils.devices import resolve_device
+from socialzoo.utils.io import plain
 from socialzoo.utils.run_dirs import (
     CONFIG_SECTIONS,
     RunIdentity,
@@ -236,8 +237,8 @@ class TrainSettings:
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
-        d["env"] = _plain(dataclasses.asdict(self.env))
-        return _plain(d)
+        d["env"] = plain(dataclasses.asdict(self.env))
+        return plain(d)
 
 
 def settings_from_config(cfg: Any) -> TrainSettings:
@@ -315,14 +316,6 @@ def epsilon_at(episode: int, start: float = 0.5, end: float = 0.1, decay: int = 
     if decay <= 0 or episode >= decay:
         return float(end)
     return float(start + (end - start) / decay * episode)
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
 
 
 @dataclass(kw_only=True)

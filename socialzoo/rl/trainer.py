@@ -48,20 +48,19 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 from socialzoo.rl.run_base import RunBase
-from socialzoo.rl.run_log import VALIDATION_COLUMNS, RunLog, _write_csv, summarize
+from socialzoo.rl.run_log import RunLog, _write_csv
 from socialzoo.rl.settings import (  # noqa: F401  (re-exported: train.py's and the tests' names)
     ACTOR_CRITIC,
     TRAINABLE,
     ILSettings,
     RLSettings,
     TrainSettings,
-    _plain,
     adoption_identity,
     epsilon_at,
     settings_from_config,
 )
 from socialzoo.utils.devices import cpu_copy, resolve_device
-from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.io import atomic_write_text, plain
 
 
 class Trainer(RunBase):
@@ -74,7 +73,7 @@ class Trainer(RunBase):
         self.s = settings
         self.run_dir = Path(run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
-        self.config = _plain(dict(config)) if config is not None else settings.to_dict()
+        self.config = plain(dict(config)) if config is not None else settings.to_dict()
         self.progress = progress
         self.tensorboard = tensorboard
         self.timings: dict[str, float] = {"il_collect": 0.0, "il_train": 0.0, "rl_wait": 0.0,
@@ -258,19 +257,14 @@ class Trainer(RunBase):
             return
         for tag, rows in collector.finished_validations(wait=wait):
             weights = self.pending_val.pop(tag)
-            summary = summarize(rows)
-            self.last_validation = {"episode": tag, **summary}
-            log.validation({"episode": tag, **{k: summary[k] for k in VALIDATION_COLUMNS[1:]}})
-            if summary["return"] > self.best_return:
-                self.best_return = summary["return"]
-                self.best_episode = tag
+
+            def best_payload(validation: dict, weights=weights, tag=tag) -> dict:
                 net = build_network(self.s.network_spec())
                 torch.nn.utils.vector_to_parameters(weights, net.parameters())
-                payload = self._payload(training=False)
-                payload["weights"] = net.state_dict()
-                payload["episode"] = tag
-                payload["validation"] = {"episode": tag, **summary}
-                save_checkpoint(self.ckpt_dir / "best.pt", payload)
+                return {**self._payload(training=False), "weights": net.state_dict(),
+                        "episode": tag, "validation": validation}
+
+            self._record_validation(tag, rows, log, best_payload)
 
     def _train(self, resumed: bool) -> dict:
         spec = self._spec()
@@ -291,8 +285,7 @@ class Trainer(RunBase):
             while self.pending_val:
                 self._handle_validations(collector, log, wait=True)
             self.save_last()
-            if not (self.ckpt_dir / "best.pt").exists():
-                save_checkpoint(self.ckpt_dir / "best.pt", self._payload(training=False))
+            self._ensure_best()
             return self._final_eval(collector)
         finally:
             log.close()
@@ -301,17 +294,14 @@ class Trainer(RunBase):
     def _final_eval(self, collector) -> dict:
         if not self.test_seeds:
             return {"episodes": 0}
-        best = load_checkpoint(self.ckpt_dir / "best.pt")
-        net = build_network(self.s.network_spec())
-        net.load_state_dict(best["weights"])
+        net, episode = self._best_network()
         collector.request_validation(-1, flat_weights(net), self.test_seeds)
         rows = []
         while not rows:
             for tag, r in collector.finished_validations(wait=True):
                 if tag == -1:
                     rows = r
-        return {"checkpoint": "best.pt", "checkpoint_episode": best["episode"],
-                **summarize(rows)}
+        return self._final_summary(episode, rows)
 
     def _rl(self, collector, log: RunLog) -> None:
         t = self.s.train
