@@ -64,7 +64,7 @@ def test_fused_record_equals_the_separate_kernels(scenario):
     respawn); the plain finish_step + record_step path gives the same step and record."""
     config = EnvConfig(scenario=scenario, n_humans=8, time_limit=20.0)
     fused, plain = SocialNavCore(config, record=True), SocialNavCore(config, record=True)
-    plain._fused_record = False
+    plain.recorder.fused = False
     rng = np.random.default_rng(0)
     episodes = 0
     for core in (fused, plain):

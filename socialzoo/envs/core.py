@@ -44,7 +44,6 @@ from socialzoo.envs.kernels import (
     human_features,
     near_goal_slots,
     observe,
-    record_step,
     robot_features,
 )
 from socialzoo.envs.noise import noisy_relative
@@ -65,6 +64,7 @@ from socialzoo.envs.observations import (  # noqa: F401  (the layout, re-exporte
     human_observation_size,
     robot_observation_size,
 )
+from socialzoo.envs.recording import EpisodeRecorder
 from socialzoo.envs.reward import (
     COLLISION,
     NONE,
@@ -185,11 +185,13 @@ class SocialNavCore:
         self._stepped = isinstance(self.model, SteppedModel)
         self._stepper: tuple[Callable[[], None], np.ndarray] | None = None
         self._stepper_key: tuple = ()
-        self._records: list[dict[str, np.ndarray] | None] = [None] * b
-        # B = 1 with a record: the step's bookkeeping and recording are one kernel call
-        # (kernels.finish_recorded_step) on these buffers of self._records[0]
-        self._fused_record = record and b == 1
-        self._record_buffers: tuple[np.ndarray, ...] | None = None
+        #: the episodes' records (``record``); B = 1: the step's bookkeeping and its record
+        #: are one kernel call (kernels.finish_recorded_step) on the recorder's buffers
+        self.recorder = (
+            EpisodeRecorder(b, n, config.max_steps, config.robot_step, fused=b == 1)
+            if record
+            else None
+        )
         #: K, the static obstacles the robot sees: rows n .. n + K - 1 of its neighbours
         self.n_obstacle_rows = config.n_obstacle_rows
         k = self.n_obstacle_rows
@@ -199,7 +201,6 @@ class SocialNavCore:
         # refreshed for the robot's position whenever an observation is made
         self._obstacle_rows = ObstacleRows(b, k)
         self._obs_shapes = ((b, robot_observation_size(n, k)), (b, n, human_observation_size(n)))
-        self.finished_records: list[EpisodeRecord | None] = [None] * b
         # humans-only mode (config.robot False) and the per-human bookkeeping of
         # socialzoo.envs.human_reward (kept on every step whose human rewards are computed,
         # and always in the humans-only mode)
@@ -275,29 +276,17 @@ class SocialNavCore:
         self.steps[index] = 0
         self.discounted_return[index] = 0.0
         self.needs_reset[index] = False
-        self.finished_records[index] = None
-        if self.record:
-            t = self.config.max_steps + 1
-            rec = {
-                "robot_position": np.empty((t, 2)),
-                "robot_velocity": np.empty((t, 2)),
-                "human_position": np.empty((t, self.n_humans, 2)),
-                "rewards": np.empty(t - 1),
-                "min_step_distance": np.empty(t - 1),
-            }
-            rec["robot_position"][0] = layout.robot_start
-            rec["robot_velocity"][0] = 0.0
-            rec["human_position"][0] = layout.position
-            self._records[index] = rec
-            if self._fused_record:
-                self._record_buffers = (
-                    rec["robot_position"],
-                    rec["robot_velocity"],
-                    rec["human_position"],
-                    rec["rewards"],
-                    rec["min_step_distance"],
-                )
+        if self.recorder is not None:
+            self.recorder.start(index, layout, layout.robot_radius)
         return layout
+
+    @property
+    def finished_records(self) -> list[EpisodeRecord | None]:
+        """Each slot's last finished episode as an EpisodeRecord (``record=True``; None
+        while one runs, and without recording)."""
+        if self.recorder is None:
+            return [None] * self.batch_size
+        return self.recorder.finished
 
     # -- actions ----------------------------------------------------------------------------
 
@@ -386,8 +375,8 @@ class SocialNavCore:
         reward, outcome = np.empty(b), np.empty(b, dtype=np.int64)
         terminated, truncated = np.empty(b, dtype=bool), np.empty(b, dtype=bool)
         distance = ahead if lookahead else min_dist
-        buffers = self._record_buffers  # set while a fused-record episode runs
-        if buffers is not None:  # one episode, recorded: bookkeeping and record in one call
+        buffers = self.recorder.buffers if self.recorder is not None else None
+        if buffers is not None:  # one recorded episode: bookkeeping and record in one call
             near = finish_recorded_step(
                 end,
                 self.robot_goal,
@@ -440,7 +429,7 @@ class SocialNavCore:
             )
             if near:
                 self._apply_scenario_rules(self._near[:near])
-            if self.record:
+            if self.recorder is not None:
                 self._record_step(reward, min_dist, outcome, distance, hit_obstacle)
         return StepResult(reward, terminated, truncated, outcome, min_dist, human_reward)
 
@@ -520,7 +509,7 @@ class SocialNavCore:
         near = near_goal_slots(s.position, s.goal, self._trigger, self._near)
         if near:
             self._apply_scenario_rules(self._near[:near])
-        if self.record:
+        if self.recorder is not None:
             self._record_step(reward, min_dist, outcome)
         return StepResult(
             reward=reward,
@@ -649,26 +638,18 @@ class SocialNavCore:
         distance: np.ndarray | None = None,
         hit_obstacle: np.ndarray | None = None,
     ) -> None:
-        for b, rec in enumerate(self._records):
-            if rec is None:
-                continue
-            k = int(self.steps[b])
-            record_step(
-                b,
-                k,
-                self.robot.position,
-                self.robot.velocity,
-                self.state.position,
-                reward,
-                min_dist,
-                rec["robot_position"],
-                rec["robot_velocity"],
-                rec["human_position"],
-                rec["rewards"],
-                rec["min_step_distance"],
-            )
-            if outcome[b] != NONE:
-                self._finish_record(b, k, outcome[b], distance, hit_obstacle)
+        """The recorder's rows of the step just taken; the episodes it ended finished."""
+        assert self.recorder is not None  # called only when recording
+        self.recorder.step(
+            self.steps,
+            self.robot.position,
+            self.robot.velocity,
+            self.state.position,
+            reward,
+            min_dist,
+        )
+        for b in np.flatnonzero(outcome != NONE):
+            self._finish_record(int(b), int(self.steps[b]), outcome[b], distance, hit_obstacle)
 
     def _finish_record(
         self,
@@ -678,12 +659,10 @@ class SocialNavCore:
         distance: np.ndarray | None = None,
         hit_obstacle: np.ndarray | None = None,
     ) -> None:
-        """Episode ``b`` ended after step ``k``: its record becomes an EpisodeRecord. A
-        collision names what was hit: a human (the step's ``distance`` [B] < 0) and/or a
-        static obstacle (``hit_obstacle`` [B])."""
-        rec = self._records[b]
-        layout = self.layouts[b]
-        assert rec is not None and layout is not None  # the episode was reset, recording
+        """Episode ``b`` ended after step ``k``: its record is finished. A collision names
+        what was hit: a human (the step's ``distance`` [B] < 0) and/or a static obstacle
+        (``hit_obstacle`` [B])."""
+        assert self.recorder is not None  # called only when recording
         collided_with: tuple[str, ...] = ()
         if outcome == COLLISION and distance is not None:
             assert hit_obstacle is not None  # step() passes both (humans-only mode neither)
@@ -692,23 +671,7 @@ class SocialNavCore:
                 for kind, hit in (("human", distance[b] < 0.0), ("obstacle", bool(hit_obstacle[b])))
                 if hit
             )
-        self.finished_records[b] = EpisodeRecord(
-            dt=self.config.robot_step,
-            robot_position=rec["robot_position"][: k + 1],
-            robot_velocity=rec["robot_velocity"][: k + 1],
-            human_position=rec["human_position"][: k + 1],
-            human_radius=layout.radius.copy(),
-            robot_radius=float(self.robot.radius[b]),
-            robot_start=self.robot_start[b].copy(),
-            robot_goal=self.robot_goal[b].copy(),
-            rewards=rec["rewards"][:k],
-            min_step_distance=rec["min_step_distance"][:k],
-            outcome=OUTCOME_NAMES[int(outcome)],
-            human_goal=self.first_goal[b].copy(),
-            collided_with=collided_with,
-        )
-        self._records[b] = None
-        self._record_buffers = None
+        self.recorder.finish(b, k, OUTCOME_NAMES[int(outcome)], collided_with)
 
     # -- observations -----------------------------------------------------------------------
 
