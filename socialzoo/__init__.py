@@ -23,7 +23,7 @@ gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:
 
 from socialzoo.experiments.resolvers import register_resolvers as _register_resolvers  # noqa: E402
 
-_register_resolvers()  # the configs' ${sz.scaled:...}, ${sz.jobs:...} (socialzoo/resolvers.py)
+_register_resolvers()  # the configs' ${sz.scaled:...}, ${sz.jobs:...}
 
 from socialzoo.envs.crowd_control import register_crowd_controller as _register_crowd  # noqa: E402
 

@@ -41,3 +41,34 @@ def test_an_import_up_the_layers_breaks_the_contract(tmp_path, monkeypatch, upwa
     monkeypatch.delitem(sys.modules, "layered", raising=False)
     code = lint_imports(config_filename=str(config), no_cache=True, no_logo=True)
     assert code == (1 if upward else 0)
+
+
+def _loaded_after(code: str) -> set[str]:
+    """The socialzoo / numba modules a fresh interpreter holds after running ``code``."""
+    import subprocess
+
+    probe = (f"{code}\nimport sys\nprint(' '.join(m for m in sys.modules "
+             f"if m.split('.')[0] in ('socialzoo', 'numba')))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    return set(out.stdout.split())
+
+
+def test_importing_socialzoo_loads_no_simulator():
+    """``import socialzoo`` (the CLIs, Hydra's resolvers) registers the env, the resolvers
+    and the learned crowd without loading the simulator or numba; the envs' names load on
+    first use."""
+    bare = _loaded_after("import socialzoo")
+    assert "socialzoo.envs.crowd_control" in bare  # the learned crowd is registered
+    assert not {"numba", "socialzoo.sim", "socialzoo.envs.core"} & bare, sorted(bare)
+    used = _loaded_after("import socialzoo.envs as e\nassert e.EnvConfig().n_humans >= 1")
+    assert {"numba", "socialzoo.sim", "socialzoo.envs.config"} <= used
+
+
+def test_the_envs_package_names_its_missing_attributes():
+    import socialzoo.envs
+
+    assert socialzoo.envs.SocialNavCore.__name__ == "SocialNavCore"
+    assert set(socialzoo.envs.__all__) <= set(dir(socialzoo.envs))
+    with pytest.raises(AttributeError, match="has no attribute 'Nope'"):
+        socialzoo.envs.Nope  # noqa: B018

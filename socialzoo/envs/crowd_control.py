@@ -17,12 +17,14 @@ never load a checkpoint nor import the policies.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-import numpy as np
-
-from socialzoo.envs.config import EnvConfig
 from socialzoo.utils.registry import Registry
+
+if TYPE_CHECKING:  # annotations only: importing this module loads no simulator
+    import numpy as np
+
+    from socialzoo.envs.config import EnvConfig
 
 
 @runtime_checkable

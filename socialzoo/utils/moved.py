@@ -8,17 +8,16 @@ from __future__ import annotations
 
 import importlib
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from typing import Any
 
 
-def forward(old: str, new: str, names: Iterable[str] | None = None) -> Callable[[str], Any]:
-    """A module ``__getattr__`` for the stub ``old``: attribute ``name`` (any public one,
-    or one of ``names``) is read from module ``new``, with a DeprecationWarning."""
-    allowed = None if names is None else frozenset(names)
+def forward(old: str, new: str) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for the stub ``old``: any attribute of module ``new`` but
+    dunder names is read from there, with a DeprecationWarning."""
 
     def __getattr__(name: str) -> Any:
-        if not name.startswith("__") and (allowed is None or name in allowed):
+        if not name.startswith("__"):
             target = importlib.import_module(new)
             if hasattr(target, name):
                 warnings.warn(f"{old}.{name} has moved to {new}.{name}; the old name is "
