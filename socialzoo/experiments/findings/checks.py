@@ -1,57 +1,5 @@
-"""The reference study's findings, checked against a study's test results.
+"""The paper's findings, one check each (:data:`CHECKS`).
 
-:func:`check_findings` takes the rows of a study's test results, either one per test setting
-(:func:`socialzoo.experiments.study.collect` or
-:func:`socialzoo.experiments.study.read_table`: each metric's mean, ``_ci95`` and
-``_count``) or one per episode (``episodes.csv`` rows), and returns one
-:class:`Finding` per claim of the paper ("A Comparative Study of Human Motion Models in
-Reinforcement Learning Algorithms for Social Robot Navigation", Van Der Meer et al.; see
-CITATION.cff). Each finding is a list of :class:`Part`: one per property the paper's
-sentences state, each with the numbers it rests on. The verdict:
-
-* ``reproduced``: every part holds;
-* ``partly``: some parts hold;
-* ``not``: none holds;
-* ``no data``: the results lack the settings the claim is about (parts without data, e.g. a
-  success-only metric of a group without successes, are left out of the verdict and say so).
-
-Aggregation
------------
-Every number is pooled over the episodes of the population, as the paper averages ("each
-curve is averaged over 5400 episodes"), not a mean of setting means. Success-only metrics
-(:data:`socialzoo.metrics.SUCCESS_ONLY_METRICS`) are pooled over the successful episodes
-alone, and every number is printed with the count of episodes it rests on, so a group whose
-policies rarely succeed is visible. From per-setting rows the pooling is exact: a setting's
-sum is ``mean * count`` and its sum of squares follows from its t half-width. Rates
-(success, collision, timeout) carry a Wilson 95 % interval, the other metrics a Student-t
-95 % interval. The verdict reads the pooled means; the intervals are printed beside them.
-
-Decision rules (fixed before any result was read)
--------------------------------------------------
-* Tolerance of a comparison: ``TOL_UNIT`` = 0.02 for metrics on [0, 1] (success,
-  collision, timeout, SPL, space compliance, ratios); ``TOL_REL`` = 2 % of the larger
-  magnitude for the others (time to goal, path length, speed, acceleration, jerk,
-  minimum distance, return). Two values closer than the tolerance are a tie.
-* Rank claims ("best", "highest", "lowest", "worst", "X better than Y", "SFM, then HSFM,
-  then ORCA"): hold unless another group beats the named one by more than the tolerance
-  (a tie does not contradict a rank).
-* Change claims ("falls with density", "much larger differences"): hold only when the
-  change exceeds the tolerance.
-* Robustness claims ("comparable", "insensitive", "does not deteriorate"): a [0, 1] metric
-  stays within ``ROBUST`` = 0.05, another metric within ``SLIGHT`` = 20 %; "slightly worse"
-  is worse by at most ``SLIGHT``. "100 % success" is read as ≥ ``NEAR_ALL`` = 0.98, "a very
-  high success rate" as ≥ ``VERY_HIGH`` = 0.9. "Failures are timeouts" holds when collisions
-  are at most ``COLLISION_SHARE`` = 10 % of a policy's failures.
-* Density: "with the number of humans" compares the smallest and the largest crowd of the
-  population (5 and 25 humans in the study).
-
-Populations: the *main matrix* is the trained policies (CADRL, LSTM-RL, SARL) of the 9
-training settings (CC, PT, HS × ORCA, SFM, HSFM), tested in the 6 test settings (CC, PT ×
-ORCA, SFM, HSFM) at every crowd size, robot visible, no noise. *SARL-HS* is SARL trained in
-HS (three training models) on the main matrix.
-
-The findings
-------------
 1. **SARL is the best policy** (main matrix, by policy). Paper: "SARL policies present the
    highest success rate and they are much less sensitive to an increase in the crowd
    density [...] all episode failures are due to exceeding the maximum time limit, not to
@@ -150,309 +98,57 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-from socialzoo.metrics import SUCCESS_ONLY_METRICS, t_quantile_975
+# the package's own helpers (underscored: not part of its public API)
+from socialzoo.experiments.findings.parts import (
+    Finding,
+    Part,
+    _at_most,
+    _finding,
+    _fmt_values,
+    _groups_text,
+    _label,
+    _mark,
+    _no_data,
+    _numbers,
+    _verdict,
+    not_worse,
+    rank_part,
+    tolerance,
+)
+from socialzoo.experiments.findings.pooling import (
+    BASELINES,
+    COLLISION_SHARE,
+    HIGHER_IS_BETTER,
+    MODELS,
+    NAMES,
+    NEAR_ALL,
+    ROBUST,
+    SLIGHT,
+    TOL_UNIT,
+    TRAIN_SCENARIOS,
+    TRAINED,
+    UNIT_METRICS,
+    UNSEEN,
+    VERY_HIGH,
+    Row,
+    Stat,
+    _in,
+    _key,
+    _n,
+    _noise,
+    _noiseless,
+    _select,
+    _visible,
+    by,
+    density_change,
+    main_matrix,
+    pooled,
+    sarl_hs,
+)
 
-TRAINED = ("cadrl", "lstm_rl", "lstm_rl_value", "sarl")
-BASELINES = ("bp", "ssp", "orca")
-MODELS = ("orca", "sfm", "hsfm")
-TRAIN_SCENARIOS = ("cc", "pt", "hs")
-UNSEEN = ("pet", "rc", "cn")
-VERDICTS = ("reproduced", "partly", "not", "no data")
-
-#: Rates: Wilson intervals.
-RATES = ("success", "collision", "timeout")
-#: Metrics on [0, 1]: absolute tolerance.
-UNIT_METRICS = ("success", "collision", "timeout", "spl", "space_compliance")
-#: Metrics where larger is better (the others: smaller is better).
-HIGHER_IS_BETTER = ("success", "average_speed", "min_distance", "mean_distance",
-                    "space_compliance", "spl", "discounted_return")
-TOL_UNIT = 0.02
-TOL_REL = 0.02
-ROBUST = 0.05
-SLIGHT = 0.20
-NEAR_ALL = 0.98
-VERY_HIGH = 0.9
-COLLISION_SHARE = 0.10
-
-LABELS = {"cadrl": "CADRL", "lstm_rl": "LSTM-RL", "lstm_rl_value": "LSTM-RL (value)",
-          "sarl": "SARL", "bp": "BP", "ssp": "SSP", "orca": "ORCA", "sfm": "SFM",
-          "hsfm": "HSFM", "cc": "CC", "pt": "PT", "hs": "HS", "pet": "PeT", "rc": "RC",
-          "cn": "CN", "ccso": "CCSO"}
-NAMES = {"success": "success", "collision": "collision", "timeout": "timeout",
-         "time_to_goal": "time to goal (s)", "path_length": "path length (m)",
-         "average_speed": "speed (m/s)", "average_acceleration": "acceleration (m/s²)",
-         "average_jerk": "jerk (m/s³)", "min_distance": "minimum distance (m)",
-         "space_compliance": "space compliance", "spl": "SPL",
-         "discounted_return": "return"}
-DIGITS = {"time_to_goal": 2, "path_length": 2}
-
-Row = Mapping[str, Any]
-
-
-# --------------------------------------------------------------------------- pooling
-
-@dataclass(frozen=True)
-class Stat:
-    """A metric pooled over episodes: mean, 95 % interval and the episodes it rests on."""
-
-    mean: float
-    low: float
-    high: float
-    n: int
-    rate: bool = False
-
-    def text(self, digits: int = 3) -> str:
-        if self.n == 0:
-            return "– (n 0)"
-        if self.rate:
-            k = round(self.mean * self.n)
-            return (f"{self.mean:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
-                    f" ({k}/{self.n})")
-        half = (self.high - self.low) / 2
-        return f"{self.mean:.{digits}f} ± {half:.{digits}f} (n {self.n})"
-
-    def as_dict(self) -> dict[str, float]:
-        return {"mean": self.mean, "low": self.low, "high": self.high, "n": self.n}
-
-
-def _float(value: Any) -> float:
-    """A cell as a number: NaN for empty / None / unparsable (``read_table`` gives strings)."""
-    if value is None or value == "":
-        return math.nan
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _is_episode(row: Row) -> bool:
-    return "trial" in row
-
-
-def _moments(rows: Iterable[Row], metric: str) -> tuple[int, float, float]:
-    """(n, sum, sum of squares) of ``metric`` over the episodes of ``rows``."""
-    n, total, squares = 0, 0.0, 0.0
-    for row in rows:
-        if _is_episode(row):
-            value = _float(row.get(metric))
-            if not math.isfinite(value):
-                continue
-            if metric in SUCCESS_ONLY_METRICS and _float(row.get("success")) != 1.0:
-                continue
-            n, total, squares = n + 1, total + value, squares + value * value
-            continue
-        count = _float(row.get(f"{metric}_count"))
-        mean = _float(row.get(metric))
-        if not (count >= 1 and math.isfinite(mean)):
-            continue
-        count = int(round(count))
-        half = _float(row.get(f"{metric}_ci95"))
-        std = half * math.sqrt(count) / t_quantile_975(count - 1) \
-            if count >= 2 and math.isfinite(half) else 0.0
-        n += count
-        total += mean * count
-        squares += (count - 1) * std * std + count * mean * mean
-    return n, total, squares
-
-
-def pooled(rows: Iterable[Row], metric: str) -> Stat:
-    """``metric`` pooled over every episode of ``rows`` (per-setting or per-episode rows),
-    with a Wilson (rates) or Student-t (other metrics) 95 % interval."""
-    n, total, squares = _moments(rows, metric)
-    rate = metric in RATES
-    if n == 0:
-        return Stat(math.nan, math.nan, math.nan, 0, rate)
-    mean = total / n
-    if rate:
-        from scipy.stats import binomtest
-
-        k = min(n, max(0, round(total)))
-        ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
-        return Stat(mean, float(ci.low), float(ci.high), n, True)
-    if n == 1:
-        return Stat(mean, math.nan, math.nan, 1)
-    variance = max(0.0, (squares - total * total / n) / (n - 1))
-    half = t_quantile_975(n - 1) * math.sqrt(variance / n)
-    return Stat(mean, mean - half, mean + half, n)
-
-
-def _key(row: Row, key: str) -> str:
-    value = row.get(key)
-    return "" if value is None else str(value)
-
-
-def by(rows: Iterable[Row], key: str | Callable[[Row], str], metric: str) -> dict[str, Stat]:
-    """``metric`` pooled per value of ``key`` (a column or a function of the row)."""
-    groups: dict[str, list[Row]] = defaultdict(list)
-    for row in rows:
-        groups[key(row) if callable(key) else _key(row, key)].append(row)
-    return {k: pooled(v, metric) for k, v in sorted(groups.items())}
-
-
-def _n(row: Row) -> int:
-    return int(_float(row.get("n_humans")))
-
-
-def _noise(row: Row) -> float:
-    return _float(row.get("noise"))
-
-
-def _visible(row: Row) -> bool:
-    value = row.get("robot_visible", True)
-    return value is True or str(value).lower() in ("true", "1", "1.0")
-
-
-def _select(rows: Sequence[Row], **where: Callable[[Any], bool]) -> list[Row]:
-    return [r for r in rows if all(test(r.get(key)) for key, test in where.items())]
-
-
-def _in(*values: str) -> Callable[[Any], bool]:
-    return lambda v: str(v) in values
-
-
-def _noiseless(rows: Sequence[Row]) -> list[Row]:
-    return [r for r in rows if _noise(r) == 0.0 and _visible(r)]
-
-
-def main_matrix(rows: Sequence[Row]) -> list[Row]:
-    """Trained policies of the 9 training settings in the 6 test settings (CC, PT × ORCA,
-    SFM, HSFM), robot visible, no noise."""
-    return _select(_noiseless(rows), policy=_in(*TRAINED), scenario=_in("cc", "pt"),
-                   human_model=_in(*MODELS), train_scenario=_in(*TRAIN_SCENARIOS),
-                   train_human_model=_in(*MODELS))
-
-
-def sarl_hs(rows: Sequence[Row]) -> list[Row]:
-    """SARL trained in HS (any training model) on the main matrix."""
-    return _select(main_matrix(rows), policy=_in("sarl"), train_scenario=_in("hs"))
-
-
-def density_change(rows: Sequence[Row], key: str | Callable[[Row], str],
-                   metric: str = "success") -> dict[str, float]:
-    """Pooled ``metric`` at the smallest crowd minus at the largest, per group."""
-    sizes = sorted({_n(r) for r in rows})
-    if len(sizes) < 2:
-        return {}
-    low = by([r for r in rows if _n(r) == sizes[0]], key, metric)
-    high = by([r for r in rows if _n(r) == sizes[-1]], key, metric)
-    return {k: low[k].mean - high[k].mean for k in low
-            if k in high and low[k].n and high[k].n}
-
-
-# --------------------------------------------------------------------------- parts
-
-@dataclass(frozen=True)
-class Part:
-    """One property a finding states and what our numbers say: ``holds`` is None when the
-    population has no episodes for it."""
-
-    text: str
-    holds: bool | None
-    detail: str
-
-
-@dataclass
-class Finding:
-    """One claim of the study and what our results say about it."""
-
-    number: int
-    claim: str
-    verdict: str
-    evidence: str
-    numbers: dict[str, Any] = field(default_factory=dict)
-    parts: list[Part] = field(default_factory=list)
-    population: str = ""
-    beside: str = ""
-
-
-def tolerance(metric: str, a: float, b: float) -> float:
-    """The tie tolerance of comparing ``a`` and ``b`` on ``metric``."""
-    if metric in UNIT_METRICS or metric == "ratio":
-        return TOL_UNIT
-    return TOL_REL * max(abs(a), abs(b))
-
-
-def not_worse(metric: str, x: float, y: float) -> bool:
-    """``x`` is not beaten by ``y`` on ``metric`` by more than the tolerance."""
-    tol = tolerance(metric, x, y)
-    if metric in HIGHER_IS_BETTER or metric == "ratio":
-        return x >= y - tol
-    return x <= y + tol
-
-
-def _at_most(x: float, y: float) -> bool:
-    """``x <= y`` up to the [0, 1] tolerance (success rates and their changes)."""
-    return x <= y + TOL_UNIT
-
-
-def _label(name: str) -> str:
-    return LABELS.get(name, name)
-
-
-def _digits(metric: str) -> int:
-    return DIGITS.get(metric, 3)
-
-
-def _stats_text(stats: Mapping[str, Stat], metric: str) -> str:
-    return ", ".join(f"{_label(k)} {s.text(_digits(metric))}" for k, s in stats.items())
-
-
-def _groups_text(metric: str, stats: Mapping[str, Stat]) -> str:
-    return f"{NAMES.get(metric, metric)}: {_stats_text(stats, metric)}"
-
-
-def rank_part(text: str, stats: Mapping[str, Stat], metric: str, who: str,
-              best: bool = True) -> Part:
-    """``who`` is the best (``best``) or the worst of ``stats`` on ``metric``, up to the
-    tolerance."""
-    have = {k: s for k, s in stats.items() if s.n}
-    if who not in have or len(have) < 2:
-        return Part(text, None, _groups_text(metric, stats))
-    x = have[who].mean
-    others = [s.mean for k, s in have.items() if k != who]
-    holds = all(not_worse(metric, x, y) if best else not_worse(metric, y, x)
-                for y in others)
-    return Part(text, holds, _groups_text(metric, stats))
-
-
-def _verdict(parts: Sequence[Part]) -> str:
-    known = [p.holds for p in parts if p.holds is not None]
-    if not known:
-        return "no data"
-    if all(known):
-        return "reproduced"
-    return "partly" if any(known) else "not"
-
-
-def _finding(number: int, claim: str, population: str, parts: Sequence[Part],
-             numbers: dict[str, Any], beside: str = "") -> Finding:
-    evidence = "; ".join(f"{p.text}: {_mark(p.holds)} ({p.detail})" for p in parts)
-    return Finding(number, claim, _verdict(parts), evidence, numbers, list(parts),
-                   population, beside)
-
-
-def _mark(holds: bool | None) -> str:
-    return {True: "holds", False: "does not hold", None: "no data"}[holds]
-
-
-def _no_data(number: int, claim: str, what: str) -> Finding:
-    return Finding(number, claim, "no data", f"the results have no {what}",
-                   population=what)
-
-
-def _numbers(**groups: Mapping[str, Stat]) -> dict[str, Any]:
-    return {name: {k: s.as_dict() for k, s in stats.items()} for name, stats in groups.items()}
-
-
-def _fmt_values(values: Mapping[str, float], digits: int = 3) -> str:
-    return ", ".join(f"{_label(k)} {v:+.{digits}f}" for k, v in values.items())
-
-
-# --------------------------------------------------------------------------- findings
 
 def finding_1(rows: Sequence[Row]) -> Finding:
     claim = ("SARL is the best policy (success, density, time to goal, SPL, acceleration, "
@@ -869,42 +565,3 @@ def check_findings(rows: Sequence[Row]) -> list[Finding]:
     rows = list(rows)
     return [check(rows) for check in CHECKS]
 
-
-def reading(finding: Finding) -> str:
-    """The finding's reading in one line: verdict, parts that hold, parts that do not."""
-    known = [p for p in finding.parts if p.holds is not None]
-    held = [p for p in known if p.holds]
-    failed = [p.text for p in known if not p.holds]
-    missing = [p.text for p in finding.parts if p.holds is None]
-    line = f"**{finding.verdict}**"
-    if known:
-        line += f", {len(held)} of {len(known)} parts hold"
-    if failed:
-        line += "; not: " + "; ".join(failed)
-    if missing:
-        line += "; no data: " + "; ".join(missing)
-    if finding.verdict == "no data":
-        line += f" ({finding.evidence})"
-    return line
-
-
-def _cell(text: str) -> str:
-    return text.replace("|", "\\|")
-
-
-def findings_markdown(findings: Sequence[Finding]) -> str:
-    """A Markdown summary table (one line per finding), then every finding's parts."""
-    lines = ["| # | the paper's finding | ours |", "|---|---|---|"]
-    lines += [f"| {f.number} | {_cell(f.claim)} | {_cell(reading(f))} |" for f in findings]
-    for f in findings:
-        lines += ["", f"## {f.number}. {f.claim}: {f.verdict}", ""]
-        if f.population:
-            lines += [f"Population: {f.population}.", ""]
-        for p in f.parts:
-            mark = {True: "holds", False: "**does not hold**", None: "no data"}[p.holds]
-            lines.append(f"- {p.text}: {mark}. {p.detail}")
-        if f.verdict == "no data" and not f.parts:
-            lines.append(f"- {f.evidence}")
-        if f.beside:
-            lines += ["", f"Beside: {f.beside}"]
-    return "\n".join(lines) + "\n"
