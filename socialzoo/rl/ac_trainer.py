@@ -36,14 +36,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
+from socialzoo.networks.checkpoint import build_network, save_checkpoint
 from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.actor_critic import ActorCriticLearner, imitation_data
 from socialzoo.rl.episodes import EpisodeData, run_demonstrations
 from socialzoo.rl.run_base import RunBase
 from socialzoo.rl.run_log import RunLog, _write_csv
 from socialzoo.rl.settings import TrainSettings
-from socialzoo.utils.io import atomic_write_text, plain
+from socialzoo.utils.io import atomic_write_text
 
 
 def _demonstrations(settings: TrainSettings, indices: list[int]) -> list[EpisodeData]:
@@ -58,32 +58,12 @@ class ActorCriticTrainer(RunBase):
     def __init__(self, settings: TrainSettings, run_dir: str | Path,
                  config: Mapping[str, Any] | None = None, progress: bool = True,
                  tensorboard: bool = True) -> None:
-        settings.validate()
-        self.s = settings
-        self.run_dir = Path(run_dir)
-        self.ckpt_dir = self.run_dir / "checkpoints"
-        self.config = plain(dict(config)) if config is not None else settings.to_dict()
-        self.progress = progress
-        self.tensorboard = tensorboard
-        self.timings = {"il_collect": 0.0, "il_train": 0.0, "rl_collect": 0.0,
-                        "rl_update": 0.0, "validation": 0.0}
-        torch.set_num_threads(settings.train.threads)
-        torch.manual_seed(settings.seed)
+        super().__init__(settings, run_dir, config, progress, tensorboard,
+                         ("il_collect", "il_train", "rl_collect", "rl_update", "validation"))
         self.network = build_network(settings.network_spec())
         self.learner = ActorCriticLearner(self.network, settings.env, settings.ac,
                                           seed=settings.seed, device=settings.device)
-        self.episode = 0
-        self.best_return = -math.inf
-        self.best_episode: int | None = None
-        self.last_validation: dict | None = None
         self.next_validation = 0
-        self.il_weights = None
-        if settings.il.checkpoint is not None:
-            data = load_checkpoint(settings.il.checkpoint)
-            if data["network"] != settings.network_spec():
-                raise ValueError(f"il.checkpoint {settings.il.checkpoint!r} holds the network "
-                                 f"{data['network']}, this run trains {settings.network_spec()}")
-            self.il_weights = data["weights"]
 
     # -- checkpoints -----------------------------------------------------------------------
 

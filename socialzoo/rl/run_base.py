@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -145,11 +146,12 @@ class TrainingRun(abc.ABC):
 
 
 class RunBase(TrainingRun):
-    """What the robot trainers share besides: resuming from ``last.pt``, the final summary.
+    """What the robot trainers share besides: their settings and run state, resuming from
+    ``last.pt``, validation and ``best.pt``, the final evaluation and summary.
 
-    Subclasses set ``s`` (:class:`TrainSettings`), ``run_dir``, ``ckpt_dir``, ``config``,
-    ``timings``, ``episode``, ``best_return`` and ``best_episode``, and implement
-    ``_restore(data)`` and ``_train(resumed) -> final evaluation``.
+    Subclasses call ``super().__init__`` first (it checks the settings, seeds torch and
+    loads ``il.checkpoint``), then build their network and learner, and implement
+    ``_payload(training)``, ``_restore(data)`` and ``_train(resumed) -> final evaluation``.
 
     The learner steps its crowds serially (``set_sim_threads(1)`` meanwhile) and runs
     torch with ``train.threads``: a numba thread pool beside the optimizer competes for the
@@ -163,6 +165,35 @@ class RunBase(TrainingRun):
 
     #: Episodes of each phase whose crowds are placed before a run starts.
     CROWD_PROBES = 16
+
+    network: torch.nn.Module
+
+    def __init__(self, settings: TrainSettings, run_dir: str | Path,
+                 config: Mapping[str, Any] | None, progress: bool, tensorboard: bool,
+                 timings: tuple[str, ...]) -> None:
+        """``config``: the resolved train config recorded with the run (default: the
+        settings'); ``timings``: the phases whose seconds the summary reports."""
+        settings.validate()
+        self.s = settings
+        self.run_dir = Path(run_dir)
+        self.ckpt_dir = self.run_dir / "checkpoints"
+        self.config = plain(dict(config)) if config is not None else settings.to_dict()
+        self.progress = progress
+        self.tensorboard = tensorboard
+        self.timings: dict[str, float] = dict.fromkeys(timings, 0.0)
+        torch.set_num_threads(settings.train.threads)
+        torch.manual_seed(settings.seed)
+        self.episode = 0
+        self.best_return = -math.inf
+        self.best_episode: int | None = None
+        self.last_validation: dict | None = None
+        self.il_weights = None
+        if settings.il.checkpoint is not None:  # fail fast: missing file, format, layout
+            data = load_checkpoint(settings.il.checkpoint)
+            if data["network"] != settings.network_spec():
+                raise ValueError(f"il.checkpoint {settings.il.checkpoint!r} holds the network "
+                                 f"{data['network']}, this run trains {settings.network_spec()}")
+            self.il_weights = data["weights"]
 
     def _before_run(self) -> None:
         """ValueError before any work when the training crowd does not fit (the first

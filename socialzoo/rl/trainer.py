@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from socialzoo.networks.checkpoint import build_network, load_checkpoint, save_checkpoint
+from socialzoo.networks.checkpoint import build_network, save_checkpoint
 from socialzoo.networks.numerics import flush_denormals
 from socialzoo.rl.collector import CollectorSpec, InlineCollector, ProcessCollector, flat_weights
 from socialzoo.rl.episodes import EpisodeData, discounted_returns, episode_seed
@@ -60,7 +60,7 @@ from socialzoo.rl.settings import (  # noqa: F401  (re-exported: train.py's and 
     settings_from_config,
 )
 from socialzoo.utils.devices import cpu_copy, resolve_device
-from socialzoo.utils.io import atomic_write_text, plain
+from socialzoo.utils.io import atomic_write_text
 
 
 class Trainer(RunBase):
@@ -69,40 +69,20 @@ class Trainer(RunBase):
     def __init__(self, settings: TrainSettings, run_dir: str | Path,
                  config: Mapping[str, Any] | None = None, progress: bool = True,
                  tensorboard: bool = True) -> None:
-        settings.validate()
-        self.s = settings
-        self.run_dir = Path(run_dir)
-        self.ckpt_dir = self.run_dir / "checkpoints"
-        self.config = plain(dict(config)) if config is not None else settings.to_dict()
-        self.progress = progress
-        self.tensorboard = tensorboard
-        self.timings: dict[str, float] = {"il_collect": 0.0, "il_train": 0.0, "rl_wait": 0.0,
-                                          "rl_update": 0.0, "rl_other": 0.0}
-        torch.set_num_threads(settings.train.threads)
-        torch.manual_seed(settings.seed)
+        super().__init__(settings, run_dir, config, progress, tensorboard,
+                         ("il_collect", "il_train", "rl_wait", "rl_update", "rl_other"))
         self.device = resolve_device(settings.device)
         self.network = build_network(settings.network_spec()).to(self.device)
         self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets)
         self.memory = ValueMemory(settings.train.capacity, settings.train.targets,
                                   torch.Generator().manual_seed(settings.seed), self.device)
         self.optimizer: FlatSGD | None = None
-        self.episode = 0
-        self.best_return = -math.inf
-        self.best_episode: int | None = None
         self.inflight: dict | None = None
         self.pending_val: dict[int, torch.Tensor] = {}
         t = settings.train
         self.val_seeds = [episode_seed(settings.seed, "val", k) for k in range(t.val_episodes)]
         self.test_seeds = [episode_seed(settings.seed, "test", k)
                            for k in range(settings.final_eval_episodes)]
-        self.last_validation: dict | None = None
-        self.il_weights = None
-        if settings.il.checkpoint is not None:  # fail fast: missing file, format, layout
-            data = load_checkpoint(settings.il.checkpoint)
-            if data["network"] != settings.network_spec():
-                raise ValueError(f"il.checkpoint {settings.il.checkpoint!r} holds the network "
-                                 f"{data['network']}, this run trains {settings.network_spec()}")
-            self.il_weights = data["weights"]
 
     # -- helpers ---------------------------------------------------------------------------
 
