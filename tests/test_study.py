@@ -336,6 +336,18 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     again = study.report([out], tmp_path / "again", figures=False)
     assert again.findings.read_text() == text
     assert (tmp_path / "again" / "study_table.csv").read_text() == report.table.read_text()
+    # a written report grows in place by new runs: its archives stay; a setting in both the
+    # report and a run tree would count twice and is refused
+    grown = tmp_path / "grown"
+    study.report([results / "bp"], grown, figures=False)
+    study.report([grown, results / "ssp"], grown, figures=False)
+    assert sorted(p.name for p in (grown / "episodes").iterdir()) == ["bp.csv.gz", "ssp.csv.gz"]
+    assert sorted((r["policy"], r["n_humans"]) for r in
+                  study.read_table(grown / "study_table.csv")) == \
+        [("bp", "2"), ("bp", "4"), ("ssp", "2")]  # ssp at 4 humans was interrupted above
+    assert len(study.read_episode_archives(grown / "episodes")) == 6
+    with pytest.raises(ValueError, match="both in a run tree and in a written report"):
+        study.report([grown, results / "ssp"], grown, figures=False)
     # touching the checkpoint changes nothing: its tests name it by content
     checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
     later = time.time() + 60

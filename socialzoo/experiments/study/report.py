@@ -262,10 +262,13 @@ def _raw_episodes(path: Path, trials: int) -> tuple[list[str], list[dict[str, st
         return [], []
 
 
-def write_episode_archives(tests: Sequence[Mapping], out: Path) -> list[Path]:
+def write_episode_archives(tests: Sequence[Mapping], out: Path,
+                           keep: Sequence[Path] = ()) -> list[Path]:
     """Write every episode of the settings ``tests`` (rows of :func:`collect`) into
     ``out/<run>.csv.gz`` (one file per trained run or baseline policy; gzip without a
-    timestamp, so the same episodes give the same bytes). Returns the files written."""
+    timestamp, so the same episodes give the same bytes). Other archives in ``out`` are
+    removed, except those in ``keep`` (a written report's, read back beside new runs).
+    Returns the files written."""
     import gzip
 
     from socialzoo.utils.io import atomic_write_bytes
@@ -290,8 +293,9 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path) -> list[Path]:
         path = out / f"{name}.csv.gz"
         atomic_write_bytes(path, packed.getvalue())
         written.append(path)
+    spared = {Path(k).resolve() for k in keep}
     for stale in sorted(out.glob("*.csv.gz")) if out.is_dir() else []:
-        if stale not in written:
+        if stale not in written and stale.resolve() not in spared:
             stale.unlink()
     return written
 
@@ -450,10 +454,17 @@ def update_cards(folder: str | os.PathLike, rows: Sequence[Mapping],
 
 
 
+#: What makes two test rows the same test setting.
+SETTING_KEY = ("policy", "checkpoint", "scenario", "human_model", "n_humans", "noise",
+               "robot_visible")
+
+
 def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict], list[dict],
-                                                            bool]:
-    """(tests, trains, episodes, from_runs) of the directories: run trees are collected
-    (:func:`collect`), written reports read back (their tables and ``episodes/``)."""
+                                                            bool, list[Path]]:
+    """(tests, trains, episodes, from_runs, archives read) of the directories: run trees
+    are collected (:func:`collect`), written reports read back (their tables and
+    ``episodes/``). ValueError when a setting is both in a written report and a run tree
+    (the report would count its episodes twice)."""
     committed = [Path(d) for d in runs_dirs if Path(d).is_dir() and is_committed_report(d)]
     trees = [d for d in runs_dirs if Path(d) not in committed]
     tests, trains = collect(trees) if trees else ([], [])
@@ -461,12 +472,21 @@ def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict
     for row in tests:
         for raw in _raw_episodes(Path(row["run_dir"]) / "episodes.csv", row["trials"])[1]:
             episodes.append(parse_episode({"run_dir": row["run_dir"], **raw}))
+    fresh = {tuple(row[k] for k in SETTING_KEY): row["run_dir"] for row in tests}
+    archives: list[Path] = []
     for folder in committed:
-        tests += [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
+        table = [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
+        twice = sorted(f"{fresh[key]} (in {folder})" for key in
+                       (tuple(row[k] for k in SETTING_KEY) for row in table) if key in fresh)
+        if twice:
+            raise ValueError(f"{len(twice)} test setting(s) are both in a run tree and in a "
+                             f"written report (remove them from one): " + "; ".join(twice))
+        tests += table
         if (folder / "training_table.csv").is_file():
             trains += read_table(folder / "training_table.csv")
         episodes += read_episode_archives(folder / EPISODE_ARCHIVE)
-    return tests, trains, episodes, bool(trees)
+        archives += sorted((folder / EPISODE_ARCHIVE).glob("*.csv.gz"))
+    return tests, trains, episodes, bool(trees), archives
 
 
 def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
@@ -503,7 +523,7 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
         runs_dirs = [runs_dirs]
     if not runs_dirs:
         raise ValueError("report needs at least one runs directory")
-    tests, trains, episodes, from_runs = _load(runs_dirs)
+    tests, trains, episodes, from_runs, read_archives = _load(runs_dirs)
     for path in training_tables:
         if not Path(path).is_file():
             raise FileNotFoundError(f"training table {path} does not exist")
@@ -521,7 +541,7 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
     result = Report(table=table, rows=tests)
     if from_runs:
         write_episode_archives([t for t in tests if Path(t["run_dir"]).is_dir()],
-                               out / EPISODE_ARCHIVE)
+                               out / EPISODE_ARCHIVE, keep=read_archives)
     if tests:
         result.findings = _write_findings(out, episodes or tests,
                                           _findings_source(episodes, tests))
