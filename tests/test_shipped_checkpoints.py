@@ -53,3 +53,13 @@ def test_shipped_learned_crowd_drives_the_humans(path):
     moved = learned.core.state.position[0]
     assert np.all(np.isfinite(moved))
     assert not np.allclose(moved, scripted.core.state.position[0])  # not the scripted crowd
+
+
+@pytest.mark.parametrize("policy,kind,other", [("sarl", "sarl", "lstm_rl"),
+                                               ("lstm_rl", "lstm_rl", "sarl")])
+def test_a_policy_refuses_a_missing_or_foreign_checkpoint(policy, kind, other):
+    with pytest.raises(ValueError, match=f"policy '{policy}' needs checkpoint=PATH"):
+        make_policy(policy)
+    foreign = ROOT / f"{other}_hs_hsfm_n5_s0" / "best.pt"
+    with pytest.raises(ValueError, match=f"holds a '{other}' network, not '{kind}'"):
+        make_policy(policy, checkpoint=str(foreign))

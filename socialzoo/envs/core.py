@@ -376,30 +376,29 @@ class SocialNavCore:
         terminated, truncated = np.empty(b, dtype=bool), np.empty(b, dtype=bool)
         distance = ahead if lookahead else min_dist
         buffers = self.recorder.buffers if self.recorder is not None else None
+        bookkeeping = (
+            end,
+            self.robot_goal,
+            robot.radius,
+            distance,
+            hit_obstacle,
+            self.time,
+            self.steps,
+            self.discounted_return,
+            self.needs_reset,
+            reward,
+            outcome,
+            terminated,
+            truncated,
+            s.position,
+            s.goal,
+            self._trigger,
+            self._near,
+            *self._finish_args,
+        )
         if buffers is not None:  # one recorded episode: bookkeeping and record in one call
             near = finish_recorded_step(
-                end,
-                self.robot_goal,
-                robot.radius,
-                distance,
-                hit_obstacle,
-                self.time,
-                self.steps,
-                self.discounted_return,
-                self.needs_reset,
-                reward,
-                outcome,
-                terminated,
-                truncated,
-                s.position,
-                s.goal,
-                self._trigger,
-                self._near,
-                *self._finish_args,
-                robot.position,
-                robot.velocity,
-                min_dist,
-                *buffers,
+                *bookkeeping, robot.position, robot.velocity, min_dist, *buffers
             )
             if near:
                 self._apply_scenario_rules(self._near[:near])
@@ -407,26 +406,7 @@ class SocialNavCore:
             if outcome[0] != NONE:
                 self._finish_record(0, int(self.steps[0]), outcome[0], distance, hit_obstacle)
         else:
-            near = finish_step(
-                end,
-                self.robot_goal,
-                robot.radius,
-                distance,
-                hit_obstacle,
-                self.time,
-                self.steps,
-                self.discounted_return,
-                self.needs_reset,
-                reward,
-                outcome,
-                terminated,
-                truncated,
-                s.position,
-                s.goal,
-                self._trigger,
-                self._near,
-                *self._finish_args,
-            )
+            near = finish_step(*bookkeeping)
             if near:
                 self._apply_scenario_rules(self._near[:near])
             if self.recorder is not None:

@@ -160,7 +160,24 @@ def check_weights(data: dict[str, Any], label: str = "checkpoint") -> None:
 
 
 def network_from_checkpoint(data: dict[str, Any]) -> torch.nn.Module:
+    """The network of a loaded checkpoint, its weights in place, in eval mode."""
     net = build_network(data["network"])
     net.load_state_dict(data["weights"])
     net.eval()
     return net
+
+
+def load_policy_network(checkpoint: str | os.PathLike | None, kind: str,
+                        policy: str) -> tuple[torch.nn.Module, dict[str, Any]]:
+    """(network, the checkpoint's fields but its weights and training state) of the
+    ``train.py`` checkpoint a policy acts with; ValueError naming ``policy`` when no
+    checkpoint is given or it holds another ``kind`` of network."""
+    if checkpoint is None:
+        raise ValueError(f"policy {policy!r} needs checkpoint=PATH (a train.py checkpoint "
+                         "such as runs/<run>/checkpoints/best.pt)")
+    data = load_checkpoint(checkpoint)
+    if data["network"]["kind"] != kind:
+        raise ValueError(f"checkpoint {str(checkpoint)!r} holds a "
+                         f"{data['network']['kind']!r} network, not {kind!r}")
+    return network_from_checkpoint(data), {k: v for k, v in data.items()
+                                           if k not in ("weights", "training")}

@@ -52,23 +52,15 @@ class LearnedValuePolicy(RobotPolicy):
 
     def __init__(self, checkpoint: str | None = None, predictor: str = "constant_velocity",
                  network: torch.nn.Module | None = None) -> None:
-        from socialzoo.networks.checkpoint import load_checkpoint, network_from_checkpoint
+        from socialzoo.networks.checkpoint import load_policy_network
         from socialzoo.policies.lookahead import check_predictor
 
         check_predictor(predictor)
         self.predictor_name = predictor
         self.checkpoint_data = None
         if network is None:
-            if checkpoint is None:
-                raise ValueError(f"policy {self.name!r} needs checkpoint=PATH (a train.py "
-                                 "checkpoint such as runs/<run>/checkpoints/best.pt)")
-            data = load_checkpoint(checkpoint)
-            if data["network"]["kind"] != self.network_kind:
-                raise ValueError(f"checkpoint {checkpoint!r} holds a "
-                                 f"{data['network']['kind']!r} network, not {self.network_kind!r}")
-            network = network_from_checkpoint(data)
-            self.checkpoint_data = {k: v for k, v in data.items()
-                                    if k not in ("weights", "training")}
+            network, self.checkpoint_data = load_policy_network(checkpoint, self.network_kind,
+                                                                self.name)
         self.network = network.eval()
         self._core = None
         self.planner = None

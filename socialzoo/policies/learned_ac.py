@@ -78,20 +78,12 @@ class LSTMRLPolicy(RobotPolicy):
 
     def __init__(self, checkpoint: str | None = None,
                  network: torch.nn.Module | None = None) -> None:
-        from socialzoo.networks.checkpoint import load_checkpoint, network_from_checkpoint
+        from socialzoo.networks.checkpoint import load_policy_network
 
         self.checkpoint_data = None
         if network is None:
-            if checkpoint is None:
-                raise ValueError("policy 'lstm_rl' needs checkpoint=PATH (a train.py "
-                                 "checkpoint such as runs/<run>/checkpoints/best.pt)")
-            data = load_checkpoint(checkpoint)
-            if data["network"]["kind"] != LSTMRLActorCritic.kind:
-                raise ValueError(f"checkpoint {checkpoint!r} holds a "
-                                 f"{data['network']['kind']!r} network, not 'lstm_rl'")
-            network = network_from_checkpoint(data)
-            self.checkpoint_data = {k: v for k, v in data.items()
-                                    if k not in ("weights", "training")}
+            network, self.checkpoint_data = load_policy_network(
+                checkpoint, LSTMRLActorCritic.kind, "lstm_rl")
         if not isinstance(network, LSTMRLActorCritic):
             raise ValueError(f"policy 'lstm_rl' needs an LSTMRLActorCritic, got "
                              f"{type(network).__name__}")
