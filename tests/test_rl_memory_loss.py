@@ -40,18 +40,39 @@ def test_value_targets_by_hand():
     assert torch.allclose(y[:, 0], torch.tensor([GAMMA_BAR * 0.5, 1.0]))
 
 
-def test_target_network_is_a_frozen_copy_until_updated():
+def test_target_parameters_are_a_frozen_copy_until_updated():
     torch.manual_seed(0)
     net = SARLValueNet()
     loss = ValueLoss(net, GAMMA_BAR)
     s = torch.randn(4, 5, 13)
-    before = loss.target_network(s).detach()
+    before = loss.target_value(s)
     with torch.no_grad():
         next(net.parameters()).add_(1.0)
-    assert torch.equal(loss.target_network(s).detach(), before)
+    assert torch.equal(loss.target_value(s), before)
+    assert not torch.allclose(net(s), before)  # the network itself moved on
     loss.update_target()
-    assert torch.allclose(loss.target_network(s), net(s))
-    assert all(not p.requires_grad for p in loss.target_network.parameters())
+    assert torch.equal(loss.target_value(s), net(s).detach())
+    assert all(not p.requires_grad for p in loss.target_value_network_params.values(True, True))
+    # the optimizer's parameters stay the network's own (torchrl's functional conversion)
+    assert [n for n, _ in loss.named_parameters()] == \
+        [f"value_network_params.{n}" for n, _ in net.named_parameters()]
+
+
+def test_target_weights_round_trip_and_name_a_mismatch():
+    torch.manual_seed(2)
+    net = SARLValueNet()
+    loss = ValueLoss(net, GAMMA_BAR)
+    stored = loss.target_state_dict()
+    assert set(stored) == set(net.state_dict())  # last.pt's target_weights keep their names
+    s = torch.randn(3, 5, 13)
+    before = loss.target_value(s)
+    with torch.no_grad():
+        next(net.parameters()).add_(1.0)
+    loss.update_target()
+    loss.load_target_state_dict(stored)
+    assert torch.equal(loss.target_value(s), before)
+    with pytest.raises(KeyError, match="do not match"):
+        loss.load_target_state_dict({**stored, "extra.weight": torch.zeros(1)})
 
 
 def test_loss_module_forward_is_the_mse():

@@ -9,21 +9,26 @@ The loss is the reference's MSE between V(s_t) and the target y_t:
 * ``targets="at_sample"`` (DQN-style): the transition is stored and y_t is recomputed
   for every batch with the current target network.
 
-The target network is a copy of the value network refreshed by :meth:`update_target`
-(every 50 episodes in the reference).
+The target parameters are torchrl's (``convert_to_functional(...,
+create_target_params=True)``): a frozen copy of the value network's parameters, copied
+again by a :class:`torchrl.objectives.utils.HardUpdate` on every :meth:`update_target`
+(every 50 episodes in the reference); the target value is the value network run with
+them in place.
 """
 
 from __future__ import annotations
 
-import copy
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from tensordict import NestedKey, TensorDict, TensorDictBase
+from tensordict.nn import TensorDictParams
 from torch import nn
 from torchrl.objectives import LossModule
+from torchrl.objectives.utils import HardUpdate
 
 from socialzoo.rl.fused import fused_loss_grad
 from socialzoo.rl.memory import TARGET_MODES
@@ -49,6 +54,9 @@ class ValueLoss(LossModule):
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
+    value_network: nn.Module
+    value_network_params: TensorDictParams
+    target_value_network_params: TensorDictParams
 
     def __init__(self, value_network: nn.Module, discount: float,
                  targets: str = "at_insert") -> None:
@@ -57,26 +65,43 @@ class ValueLoss(LossModule):
             raise ValueError(f"targets must be one of {TARGET_MODES}, got {targets!r}")
         if not 0.0 < discount <= 1.0:
             raise ValueError(f"discount must be in (0, 1], got {discount!r}")
-        self.value_network = value_network
-        self.target_network = copy.deepcopy(value_network)
-        for p in self.target_network.parameters():
-            p.requires_grad_(False)
+        # the network keeps its own parameters (the optimizer's); the target is a copy
+        self.convert_to_functional(value_network, "value_network", create_target_params=True)
+        self._target_updater = HardUpdate(self, value_network_update_interval=1)
         self.discount = float(discount)
         self.targets = targets
         self._fused = fused_loss_grad(value_network)
 
     def update_target(self) -> None:
-        """Hard update: target network <- value network."""
+        """Hard update: target parameters <- the value network's."""
+        self._target_updater.step()
+
+    @torch.no_grad()
+    def target_value(self, state: torch.Tensor) -> torch.Tensor:
+        """V_target(state): the value network run with the target parameters."""
+        with self.target_value_network_params.to_module(self.value_network):
+            return self.value_network(state)
+
+    def target_state_dict(self) -> dict[str, torch.Tensor]:
+        """The target parameters under the value network's ``state_dict`` names."""
+        return {k: v.detach().clone()
+                for k, v in self.target_value_network_params.flatten_keys(".").items()}
+
+    def load_target_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
+        """Set the target parameters from :meth:`target_state_dict` (or the value network's
+        ``state_dict``: the same names); KeyError naming a missing or unknown one."""
+        flat = self.target_value_network_params.flatten_keys(".")
+        if set(state) != set(flat.keys()):
+            raise KeyError(f"target weights {sorted(set(state) ^ set(flat.keys()))} do not "
+                           f"match the value network's parameters")
         with torch.no_grad():
-            for t, p in zip(self.target_network.parameters(), self.value_network.parameters(),
-                            strict=True):
-                t.copy_(p)
+            for key, value in state.items():
+                flat[key].copy_(value)
 
     def batch_targets(self, reward: torch.Tensor, next_state: torch.Tensor,
                       terminal: torch.Tensor) -> torch.Tensor:
         """y = r + γ̄ (1 - terminal) V_target(s') for a batch ([..., 1] each)."""
-        with torch.no_grad():
-            bootstrap = self.target_network(next_state)
+        bootstrap = self.target_value(next_state)
         return reward + self.discount * (~terminal).to(reward.dtype) * bootstrap
 
     def episode_targets(self, states: torch.Tensor, rewards: np.ndarray) -> torch.Tensor:
@@ -85,9 +110,8 @@ class ValueLoss(LossModule):
         rewards_t = torch.as_tensor(np.asarray(rewards), dtype=torch.float64)
         target = rewards_t.clone()
         if states.shape[0] > 1:
-            device = next(self.target_network.parameters()).device
-            with torch.no_grad():
-                nxt = self.target_network(states[1:].to(device))[:, 0].double().cpu()
+            device = next(self.value_network.parameters()).device
+            nxt = self.target_value(states[1:].to(device))[:, 0].double().cpu()
             target[:-1] += self.discount * nxt
         return target.to(torch.float32).unsqueeze(-1)
 

@@ -114,7 +114,7 @@ class Trainer(RunBase):
         if training:
             payload["training"] = {
                 "optimizer": self.optimizer.state_dict() if self.optimizer else None,
-                "target_weights": cpu_copy(dict(self.loss.target_network.state_dict())),
+                "target_weights": cpu_copy(self.loss.target_state_dict()),
                 "memory": self.memory.state_dict(),
                 "inflight": self.inflight,
                 "pending_validations": {int(k): v for k, v in self.pending_val.items()},
@@ -130,7 +130,7 @@ class Trainer(RunBase):
     def _restore(self, data: dict) -> None:
         tr = self._training_state(data)
         self.network.load_state_dict(data["weights"])
-        self.loss.target_network.load_state_dict(tr["target_weights"])
+        self.loss.load_target_state_dict(tr["target_weights"])
         self.memory.load_state_dict(tr["memory"])
         self.optimizer = FlatSGD(self.network, self.s.train.lr, self.s.train.momentum)
         if tr["optimizer"] is not None:
