@@ -99,7 +99,7 @@ def test_rates_carry_wilson_intervals():
 
 
 def test_read_table_output_with_empty_cells_feeds_the_checks(tmp_path):
-    from socialzoo.experiments.study.report import _write_table, read_table
+    from socialzoo.experiments.study.tables import _write_table, read_table
 
     rows = [setting("sarl", scenario=s, train_scenario="cc", train_human_model="hsfm",
                     success=0.0, n_humans=n) for s in ("cc", "ccso") for n in (5, 25)]

@@ -59,27 +59,29 @@ from socialzoo.experiments.study.plan import (
     run_dir_of,
 )
 from socialzoo.experiments.study.report import (
+    Report,
+    generated_blocks,
+    replace_block,
+    report,
+    run_summary,
+    update_cards,
+    update_documents,
+)
+from socialzoo.experiments.study.run import cover, run
+from socialzoo.experiments.study.ship import ship_runs
+from socialzoo.experiments.study.tables import (
     EPISODE_ARCHIVE,
     TABLE_COLUMNS,
     TRAINING_COLUMNS,
-    Report,
     collect,
-    generated_blocks,
     is_committed_report,
     parse_episode,
     read_episode_archives,
     read_table,
-    replace_block,
-    report,
     run_name,
-    run_summary,
     summary_problems,
-    update_cards,
-    update_documents,
     write_episode_archives,
 )
-from socialzoo.experiments.study.run import cover, run
-from socialzoo.experiments.study.ship import ship_runs
 
 __all__ = [
     "BASELINES", "CONF_DIR", "EPISODE_ARCHIVE", "EXPERIMENT_DIR", "LABELS", "ROOT",
