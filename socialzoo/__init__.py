@@ -5,7 +5,9 @@
     observations, infos = env.reset(seed=1000)
 
 ``socialzoo.env(...)`` is the same environment through PettingZoo's AEC API, and
-``gymnasium.make("socialzoo/SocialNav-v0", ...)`` the robot-only Gymnasium view.
+``gymnasium.make("socialzoo/SocialNav-v0", ...)`` the robot-only Gymnasium view. With
+PettingZoo >= 1.28 (which keeps an env registry) ``pettingzoo.make("parallel",
+"socialzoo/SocialNav-v0", ...)`` and ``pettingzoo.make("aec", ...)`` build them too.
 """
 
 from __future__ import annotations
@@ -13,13 +15,19 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium
+import pettingzoo
 
 from socialzoo.utils.version import __version__
 
 #: The default config's time limit in robot steps (50 s / 0.25 s; tested against EnvConfig).
 _DEFAULT_MAX_STEPS = 200
-gymnasium.register(id="socialzoo/SocialNav-v0", entry_point="socialzoo.envs.gym:SocialNavGymEnv",
+#: The env's id in Gymnasium's registry and (PettingZoo >= 1.28) PettingZoo's.
+ENV_ID = "socialzoo/SocialNav-v0"
+gymnasium.register(id=ENV_ID, entry_point="socialzoo.envs.gym:SocialNavGymEnv",
                    max_episode_steps=_DEFAULT_MAX_STEPS)
+if hasattr(pettingzoo, "register"):  # PettingZoo's env registry (1.28 on)
+    pettingzoo.register("parallel", ENV_ID, entry_point="socialzoo:parallel_env")
+    pettingzoo.register("aec", ENV_ID, entry_point="socialzoo:env")
 
 from socialzoo.experiments.resolvers import register_resolvers as _register_resolvers  # noqa: E402
 
@@ -53,4 +61,4 @@ def env(**options: Any):
     return parallel_to_aec(parallel_env(**options))
 
 
-__all__ = ["__version__", "env", "parallel_env"]
+__all__ = ["ENV_ID", "__version__", "env", "parallel_env"]

@@ -57,6 +57,24 @@ def _check_env_quietly(env: gymnasium.Env) -> None:
         check_env(env)
 
 
+@pytest.mark.skipif(not hasattr(__import__("pettingzoo"), "register"),
+                    reason="this PettingZoo has no env registry (1.28 on)")
+def test_pettingzoo_registry_builds_both_apis():
+    import pettingzoo
+
+    env = pettingzoo.make("parallel", socialzoo.ENV_ID, n_humans=3, scenario="cc")
+    reference = socialzoo.parallel_env(n_humans=3, scenario="cc")
+    obs, _ = env.reset(seed=4)
+    expected, _ = reference.reset(seed=4)
+    assert env.possible_agents == reference.possible_agents
+    np.testing.assert_array_equal(obs["robot"], expected["robot"])
+    aec = pettingzoo.make("aec", "socialzoo/SocialNav", n_humans=2)  # the latest version
+    assert aec.possible_agents == ["robot", "human_0", "human_1"]
+    with pytest.raises(pettingzoo.env_registry.exceptions.PettingZooRegistryError,
+                       match="v9"):
+        pettingzoo.make("parallel", "socialzoo/SocialNav-v9")
+
+
 @pytest.mark.parametrize("options", [{}, {"action_type": "discrete"},
                                      {"robot_kinematics": "unicycle", "scenario": "pt"},
                                      {"n_humans": 0}])
