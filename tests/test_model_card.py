@@ -17,7 +17,7 @@ SARL = Path(__file__).resolve().parents[1] / "checkpoints" / "sarl_hs_hsfm_n5_s0
 
 
 def _run(tmp_path: Path, name: str = "sarl_cc_sfm_n5_s0", scale: float = 0.05,
-         best_episode: int = 400) -> Path:
+         best_episode: int = 400, commit: str | None = None) -> Path:
     """A finished run directory as train.py leaves it (with a real SARL checkpoint)."""
     run = tmp_path / "train" / name
     (run / "checkpoints").mkdir(parents=True)
@@ -30,7 +30,8 @@ def _run(tmp_path: Path, name: str = "sarl_cc_sfm_n5_s0", scale: float = 0.05,
         "train": {"episodes": 500, "epsilon_start": 0.5, "epsilon_end": 0.1,
                   "epsilon_decay": 200, "lr": 0.001, "momentum": 0.9,
                   "batches_per_episode": 100, "batch_size": 100,
-                  "target_update_interval": 50}}), run / "config.yaml")
+                  "target_update_interval": 50},
+        **({"study_commit": commit} if commit else {})}), run / "config.yaml")
     (run / "summary.json").write_text(json.dumps({
         "policy": "sarl", "episodes": 500, "best_validation_return": 0.1234,
         "best_episode": best_episode,
@@ -55,8 +56,10 @@ def test_model_card_states_setting_reduced_schedule_and_results(tmp_path):
     assert "the weights of RL episode 400, best validation return 0.123" in card
     assert "success 0.80, collision 0.20" in card and "time to goal 21.2 s" in card
     assert "| 400 | 1.00 | 0.00 | 0.00 | 0.123 | 20.5 |" in card
-    full = model_card(_run(tmp_path, "full", scale=1.0, best_episode=0), "x")
+    assert "commit" not in card  # the run's config names none
+    full = model_card(_run(tmp_path, "full", scale=1.0, best_episode=0, commit="83b0656"), "x")
     assert "**the reference schedule**" in full and "imitation-learning weights" in full
+    assert "Trained at commit `83b0656`" in full
 
 
 def test_ship_copies_a_loadable_policy_and_skips_unfinished_runs(tmp_path):
