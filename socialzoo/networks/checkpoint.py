@@ -167,17 +167,23 @@ def network_from_checkpoint(data: dict[str, Any]) -> torch.nn.Module:
     return net
 
 
-def load_policy_network(checkpoint: str | os.PathLike | None, kind: str,
-                        policy: str) -> tuple[torch.nn.Module, dict[str, Any]]:
+def load_policy_network(
+    checkpoint: str | os.PathLike | None, kind: str, policy: str
+) -> tuple[torch.nn.Module, dict[str, Any]]:
     """(network, the checkpoint's fields but its weights and training state) of the
     ``train.py`` checkpoint a policy acts with; ValueError naming ``policy`` when no
     checkpoint is given or it holds another ``kind`` of network."""
     if checkpoint is None:
-        raise ValueError(f"policy {policy!r} needs checkpoint=PATH (a train.py checkpoint "
-                         "such as runs/<run>/checkpoints/best.pt)")
+        raise ValueError(
+            f"policy {policy!r} needs checkpoint=PATH (a train.py checkpoint "
+            "such as runs/<run>/checkpoints/best.pt)"
+        )
     data = load_checkpoint(checkpoint)
     if data["network"]["kind"] != kind:
-        raise ValueError(f"checkpoint {str(checkpoint)!r} holds a "
-                         f"{data['network']['kind']!r} network, not {kind!r}")
-    return network_from_checkpoint(data), {k: v for k, v in data.items()
-                                           if k not in ("weights", "training")}
+        raise ValueError(
+            f"checkpoint {str(checkpoint)!r} holds a "
+            f"{data['network']['kind']!r} network, not {kind!r}"
+        )
+    return network_from_checkpoint(data), {
+        k: v for k, v in data.items() if k not in ("weights", "training")
+    }
