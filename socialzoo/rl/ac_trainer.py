@@ -178,7 +178,7 @@ class ActorCriticTrainer(RunBase):
             if self.episode // t.checkpoint_interval != k // t.checkpoint_interval \
                     or self.episode == end:
                 log.flush()
-                save_checkpoint(self.ckpt_dir / "last.pt", self._payload(training=True))
+                save_checkpoint(self.last_path, self._payload(training=True))
             if bar is not None:
                 bar.update(len(block))
                 bar.set_postfix(ret=f"{np.mean(returns):.3f}", succ=f"{np.mean(successes):.2f}",
@@ -197,7 +197,7 @@ class ActorCriticTrainer(RunBase):
         return self._final_summary(episode, rollout.episodes)
 
     def _train(self, resumed: bool) -> dict:
-        last = self.ckpt_dir / "last.pt"
+        last = self.last_path
         log = RunLog(self.run_dir, self.episode, self.tensorboard)
         try:
             if not resumed:

@@ -84,7 +84,7 @@ class TrainingRun(abc.ABC):
         stored = load_config(self.run_dir)
         if stored is not None:
             return config_diff(stored, self.config, sections, ignore)
-        last = self.run_dir / "checkpoints" / "last.pt"
+        last = self.last_path
         identity = self._load_last(last).get("identity") if last.is_file() else None
         if identity is None:
             return ["config.yaml is missing"]

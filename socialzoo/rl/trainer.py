@@ -125,7 +125,7 @@ class Trainer(RunBase):
         return payload
 
     def save_last(self) -> None:
-        save_checkpoint(self.ckpt_dir / "last.pt", self._payload(training=True))
+        save_checkpoint(self.last_path, self._payload(training=True))
 
     def _restore(self, data: dict) -> None:
         tr = self._training_state(data)
