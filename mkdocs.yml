@@ -59,6 +59,7 @@ nav:
       - Other libraries: tutorials/ecosystem.md
   - Figures: figures.md
   - Realism (ETH/UCY): realism.md
+  - Performance: performance.md
   - API reference:
       - Environments: api/envs.md
       - Simulator: api/sim.md

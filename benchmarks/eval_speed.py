@@ -43,7 +43,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from socialzoo.envs.parallel import SocialNavParallelEnv
 from socialzoo.policies import make_policy
 from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.machine import StealMeter
+from socialzoo.utils.machine import StealMeter, gemm_gflops
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = {
@@ -55,20 +55,6 @@ CHECKPOINTS = {
 POLICIES = ("sarl", "cadrl", "lstm_rl_value", "lstm_rl", "bp", "ssp", "orca")
 SIZES = (5, 15, 25)
 SEED_OFFSET = 1000
-
-
-def gemm_gflops(size: int = 1024, repeats: int = 5) -> float:
-    """The best single-thread float32 rate (GFLOP/s) of a ``size``^3 matrix product."""
-    a = torch.randn(size, size)
-    b = torch.randn(size, size)
-    out = torch.empty(size, size)
-    torch.mm(a, b, out=out)  # warm up
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        torch.mm(a, b, out=out)
-        best = min(best, time.perf_counter() - start)
-    return 2.0 * size**3 / best / 1e9
 
 
 def test_env(n_humans: int) -> SocialNavParallelEnv:

@@ -5,9 +5,14 @@ substep 0.0125 s, the robot invisible), after a warm-up:
 
 * **updates**: optimizer batches per second of the learner's hot loop (batch 100 drawn
   from a memory of real demonstration states, value loss and its gradient — hand-written
-  for SARL, :mod:`socialzoo.rl.fused` —, momentum SGD, denormals flushed), and for
-  comparison a textbook PyTorch loop (the literal SARL forward, autograd,
-  ``torch.optim.SGD``, one memory sample per batch: column "plain");
+  for SARL, :mod:`socialzoo.rl.fused` —, momentum SGD, denormals flushed), the same loop
+  with autograd's gradient instead of the hand-written one (column "autograd"), and a
+  textbook PyTorch loop (the literal SARL forward, autograd, ``torch.optim.SGD``, one
+  memory sample per batch: column "plain");
+* **rate**: the batch's FLOPs (forward and backward matrix products as executed, counted
+  by :class:`torch.utils.flop_counter.FlopCounterMode`), its achieved GFLOP/s and that as
+  a fraction of the host's single-thread float32 GEMM rate (measured beside it: the
+  ratio compares across hosts, the milliseconds do not);
 * **collection**: training episodes per second of the look-ahead collector at ε = 0.1 (the
   greedy-heavy end of the schedule, the costliest), split into simulation (env steps and
   the model's one-step human prediction), action selection (rewards, joint states, the
@@ -40,6 +45,7 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDict
+from torch.utils.flop_counter import FlopCounterMode
 
 from socialzoo.envs import EnvConfig
 from socialzoo.networks.checkpoint import build_network
@@ -51,7 +57,7 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.machine import StealMeter
+from socialzoo.utils.machine import StealMeter, gemm_gflops
 
 POLICIES = {"cadrl": 1, "sarl": 5, "lstm_rl_value": 5}  # value-based: the look-ahead trainer
 ACTOR_CRITIC = {"lstm_rl": 5}
@@ -63,20 +69,46 @@ def train_env(n_humans: int) -> EnvConfig:
                      reward_mode="lookahead", action_type="discrete", human_dt=0.0125)
 
 
-def bench_updates(policy: str, demos, n_updates: int,
-                  plain: bool = False) -> tuple[float, float]:
-    """(wall, CPU) seconds per optimizer batch of the learner's loop (``plain``: a textbook
-    loop), each the best of 3 repeats. The CPU time is the thread's own
-    (``time.thread_time``): other processes sharing the cores do not inflate it."""
+UPDATE_MODES = ("learner", "autograd", "plain")
+
+
+def value_memory(policy: str, demos) -> ValueMemory:
+    """A value memory of the demonstrations' states and discounted returns."""
     cfg = train_env(POLICIES[policy])
-    torch.manual_seed(0)
-    net = build_network({"kind": policy, "dims": {}})
-    loss = ValueLoss(net, cfg.discount)
     memory = ValueMemory(CAPACITY, generator=torch.Generator().manual_seed(0))
     for ep in demos:
         values = torch.as_tensor(discounted_returns(ep.rewards, cfg.discount),
                                  dtype=torch.float32)[:, None]
         memory.extend(TensorDict({"state": ep.states, "value": values}, [ep.steps]))
+    return memory
+
+
+def batch_flops(policy: str, demos) -> int:
+    """FLOPs of one optimizer batch of the learner's loop as executed (matrix products of
+    the forward and the backward pass)."""
+    torch.manual_seed(0)
+    net = build_network({"kind": policy, "dims": {}})
+    loss = ValueLoss(net, train_env(POLICIES[policy]).discount)
+    data = value_memory(policy, demos).sample(1, BATCH)
+    with FlopCounterMode(display=False) as counter:
+        loss.loss_and_grad(data["state"][0], data["value"][0])
+    return int(counter.get_total_flops())
+
+
+def bench_updates(policy: str, demos, n_updates: int,
+                  mode: str = "learner") -> tuple[float, float]:
+    """(wall, CPU) seconds per optimizer batch, each the best of 3 repeats, of the
+    learner's loop (``mode="learner"``), the same loop with autograd's gradient
+    (``"autograd"``) or a textbook loop (``"plain"``). The CPU time is the thread's own
+    (``time.thread_time``): other processes sharing the cores do not inflate it."""
+    if mode not in UPDATE_MODES:
+        raise ValueError(f"mode must be one of {UPDATE_MODES}, got {mode!r}")
+    plain = mode == "plain"
+    cfg = train_env(POLICIES[policy])
+    torch.manual_seed(0)
+    net = build_network({"kind": policy, "dims": {}})
+    loss = ValueLoss(net, cfg.discount)
+    memory = value_memory(policy, demos)
     if plain:  # the textbook loop: literal forward, torch.optim.SGD, a fresh batch each time
         forward = getattr(net, "forward_reference", net.forward)
         sgd = torch.optim.SGD(net.parameters(), lr=0.001, momentum=0.9)
@@ -90,13 +122,17 @@ def bench_updates(policy: str, demos, n_updates: int,
                 sgd.step()
     else:
         opt = FlatSGD(net, 0.001, 0.9)
+        step = loss.loss_and_grad
+        if mode == "autograd":
+            def step(state, value):
+                loss.value_loss(state, value).backward()
 
         def run(n):
             data = memory.sample(n, BATCH)
             states, values = data["state"], data["value"]
             for i in range(n):
                 opt.zero_grad()
-                loss.loss_and_grad(states[i], values[i])
+                step(states[i], values[i])
                 opt.step()
 
     best, best_cpu = float("inf"), float("inf")
@@ -236,8 +272,11 @@ def main() -> None:
         start = time.perf_counter()
         demos = run_demonstrations(cfg, list(range(64)), seed=0, slots=32)
         demo_s = (time.perf_counter() - start) / len(demos)
+        gemm = gemm_gflops()  # beside the batches: the load changes during the run
         update_s, update_cpu_s = bench_updates(policy, demos, args.updates)
-        plain_s, _ = bench_updates(policy, demos, args.updates, plain=True)
+        autograd_s, _ = bench_updates(policy, demos, args.updates, mode="autograd")
+        plain_s, _ = bench_updates(policy, demos, args.updates, mode="plain")
+        flops = batch_flops(policy, demos)
         coll = bench_collection(policy, args.episodes)
         rl_update_ep = BATCHES * update_s
         il = IL_EPISODES * demo_s / 2 + IL_EPOCHS * (CAPACITY / BATCH) * update_s
@@ -247,7 +286,11 @@ def main() -> None:
         row = {
             "n_humans": POLICIES[policy], "ms_per_update": 1e3 * update_s,
             "cpu_ms_per_update": 1e3 * update_cpu_s,
+            "ms_per_update_autograd": 1e3 * autograd_s,
             "ms_per_update_plain_pytorch": 1e3 * plain_s,
+            "gemm_gflops": gemm, "batch_mflop": flops / 1e6,
+            "batch_gflops": flops / update_s / 1e9,
+            "batch_gemm_fraction": flops / update_s / 1e9 / gemm,
             "updates_per_s": 1.0 / update_s,
             "collect_episodes_per_s": 1.0 / coll["seconds_per_episode"],
             "collect": coll, "demo_episodes_per_s": 1.0 / demo_s,
@@ -268,7 +311,8 @@ def main() -> None:
             row["slice"] = {"episodes": args.slice, "wall_s_per_episode": per_episode,
                             "extrapolated_rl_min": RL_EPISODES * per_episode / 60}
         results[policy] = row
-    header = (f"{'policy':13s} {'ms/update':>9s} {'cpu ms':>6s} {'plain':>6s} {'upd/s':>7s} "
+    header = (f"{'policy':13s} {'ms/update':>9s} {'cpu ms':>6s} {'autogr':>6s} {'plain':>6s} "
+              f"{'GEMM':>5s} {'GF/s':>5s} {'ratio':>5s} {'upd/s':>7s} "
               f"{'coll ep/s':>9s} "
               f"{'ms/step':>8s} {'sim':>5s} {'select':>6s} {'update':>6s} "
               f"{'full run min (overlap / inline)':>32s}")
@@ -276,7 +320,9 @@ def main() -> None:
     for policy, r in results.items():
         s, f = r["share"], r["extrapolated_full_run_min"]
         print(f"{policy:13s} {r['ms_per_update']:9.2f} {r['cpu_ms_per_update']:6.2f} "
-              f"{r['ms_per_update_plain_pytorch']:6.2f} "
+              f"{r['ms_per_update_autograd']:6.2f} {r['ms_per_update_plain_pytorch']:6.2f} "
+              f"{r['gemm_gflops']:5.1f} {r['batch_gflops']:5.1f} "
+              f"{r['batch_gemm_fraction']:5.2f} "
               f"{r['updates_per_s']:7.0f} "
               f"{r['collect_episodes_per_s']:9.2f} {r['collect']['ms_per_step']:8.2f} "
               f"{s['simulation']:5.0%} {s['action_selection']:6.0%} {s['updates']:6.0%} "

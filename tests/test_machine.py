@@ -31,3 +31,11 @@ def test_cpu_ticks_parses_the_first_line(tmp_path, monkeypatch):
     meter = machine.StealMeter()
     stat.write_text("cpu  20 2 3 50 5 1 1 28 0 0\n")
     assert meter.fraction() == pytest.approx(20 / 40)
+
+
+def test_gemm_rate_is_positive_and_bad_sizes_are_refused():
+    assert machine.gemm_gflops(size=64, repeats=2) > 0.0
+    with pytest.raises(ValueError, match="size and repeats"):
+        machine.gemm_gflops(size=0)
+    with pytest.raises(ValueError, match="size and repeats"):
+        machine.gemm_gflops(repeats=0)

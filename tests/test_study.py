@@ -169,7 +169,7 @@ def test_launchers_compose(launcher, installed, package, experiment, monkeypatch
     cfg = hydra_configs._compose(study.primary_config(experiment),
                          [f"+experiment={experiment}", f"hydra/launcher={launcher}"])
     launch = OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
-    cores = 2 if experiment == "study_train" else 1
+    cores = 1  # one job per core for both (benchmarks/concurrency.py)
     if launcher == "study_local":
         assert launch["n_jobs"] == parallel_jobs(cores) >= 1
     elif launcher == "study_slurm":

@@ -7,7 +7,14 @@ import json
 import pytest
 
 from socialzoo.experiments import study
-from socialzoo.experiments.study_time import JobCost, describe, interpolate, load_rates, predict
+from socialzoo.experiments.study_time import (
+    JobCost,
+    concurrency_speedups,
+    describe,
+    interpolate,
+    load_rates,
+    predict,
+)
 
 EVAL = {"rows": [{"policy": "sarl", "n_humans": 5, "episode_ms": 1000.0},
                  {"policy": "sarl", "n_humans": 15, "episode_ms": 3000.0},
@@ -44,15 +51,38 @@ def test_prediction_by_hand():
     assert "not counted (no measured rate): test episodes of cadrl" in text
 
 
+CONCURRENCY = {"training": {"1x1": {"jobs": 1, "threads": 1, "rl_episodes_per_hour": 100.0},
+                            "1x2": {"jobs": 1, "threads": 2, "rl_episodes_per_hour": 110.0},
+                            "2x1": {"jobs": 2, "threads": 1, "rl_episodes_per_hour": 150.0}},
+               "testing": {"1": {"jobs": 1, "test_episodes_per_hour": 10.0},
+                           "2": {"jobs": 2, "test_episodes_per_hour": 20.0}}}
+
+
+def test_measured_concurrency_replaces_the_linear_speedup():
+    assert concurrency_speedups(CONCURRENCY) == {"train": {1: 1.0, 2: 1.5},
+                                                 "test": {1: 1.0, 2: 2.0}}
+    costs = [JobCost("train", "sarl", 5, 10000, parallel=2),  # 60 min each, 1.5x for two
+             JobCost("train", "sarl", 5, 10000, parallel=3),  # three at once: not measured
+             JobCost("test", "sarl", 5, 100, parallel=2)]     # 100 x 1 s, 2x for two
+    p = predict(costs, EVAL, TRAIN, CONCURRENCY)
+    assert p.train_s == pytest.approx(7200.0) and p.test_s == pytest.approx(100.0)
+    assert p.wall_s == pytest.approx(3600.0 / 1.5 + 3600.0 / 3 + 50.0)
+    assert predict(costs, EVAL, TRAIN).wall_s == pytest.approx(1800.0 + 1200.0 + 50.0)
+    bad = {"training": {"1x1": {"jobs": 1, "threads": 1, "rl_episodes_per_hour": 0.0}}}
+    with pytest.raises(ValueError, match="no positive rl_episodes_per_hour"):
+        concurrency_speedups(bad)
+
+
 def test_missing_bad_and_empty_inputs(tmp_path):
     assert describe(predict([], EVAL, TRAIN), ["a"]) == "predicted wall time: nothing left to run"
     assert "no measured rates on this host" in describe(
         predict([JobCost("test", "sarl", 5, 1)], None, None), [])
-    assert load_rates(tmp_path / "none.json", tmp_path / "none2.json") == (None, None, [])
+    assert load_rates(tmp_path / "none.json", tmp_path / "none2.json",
+                      tmp_path / "none3.json") == (None, None, None, [])
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(ValueError, match="bad.json is unreadable"):
-        load_rates(bad, tmp_path / "none.json")
+        load_rates(bad, tmp_path / "none.json", tmp_path / "none3.json")
     with pytest.raises(ValueError, match="no positive episode_ms"):
         predict([], {"rows": [{"policy": "sarl", "n_humans": 5, "episode_ms": 0.0}]}, None)
     with pytest.raises(ValueError, match="kind must be 'train' or 'test'"):
@@ -65,7 +95,8 @@ def test_plan_prints_the_prediction_from_the_given_rates(tmp_path, capsys):
     rates = tmp_path / "eval.json"
     rates.write_text(json.dumps(EVAL))
     args = ["plan", "study_test_noise", "scale=0.05", "study.results_dir=" + str(tmp_path / "r"),
-            "--eval-rates", str(rates), "--train-rates", str(tmp_path / "none.json")]
+            "--eval-rates", str(rates), "--train-rates", str(tmp_path / "none.json"),
+            "--concurrency-rates", str(tmp_path / "none.json")]
     assert study.main(args) == 0
     out = capsys.readouterr().out
     # 30 settings of 5 trials at 15 humans, 3 s each, one per core (study.jobs)

@@ -20,6 +20,8 @@ defaults:
 scale: 1.0
 trials: ${sz.scaled:100,${scale}}
 workers: 1             # one process per setting: the launcher runs settings in parallel
+batch_size: 8          # trials in lockstep: the same rows as one at a time, up to 1.6x faster
+                       # (benchmarks/lockstep_speed.py, docs/performance.md)
 progress: false
 
 study:

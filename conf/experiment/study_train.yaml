@@ -33,8 +33,11 @@ final_eval_episodes: ${sz.scaled:100,${scale}}
 
 study:
   train_dir: runs/study/scale${scale}/train
-  jobs: ${sz.jobs:2}           # local jobs at once: one per 2 cores
-  cpus_per_job: 2              # SLURM cpus_per_task / Ray num_cpus
+  # Local jobs at once: one per core. A run is a learner and a collector process, yet two
+  # runs on two cores trained 1.5x the RL episodes per hour of one run alone (which gains
+  # 6 % from a second learner thread): benchmarks/concurrency.py, docs/performance.md.
+  jobs: ${sz.jobs:1}
+  cpus_per_job: 1              # SLURM cpus_per_task / Ray num_cpus
   mem_gb: 8
   slurm_timeout_min: 1440
   slurm_max_num_timeout: 5     # requeues after a time-out (the run resumes from last.pt)

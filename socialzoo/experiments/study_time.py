@@ -13,9 +13,12 @@ the host's own, measured by the repository's benchmarks:
   episodes (the ``scale`` knob scales every episode count alike).
 
 A job already under way counts for the part it has left. Each job's time is divided by
-the jobs its block runs at once (``study.jobs``: one test per core, one training per two
-cores by default): the benchmarks measure one job alone, so this holds while every job
-has the cores it is given. Scenario, success and timeouts change
+the speed-up of running its block's jobs at once (``study.jobs``: one test and one
+training per core by default): ``benchmarks/concurrency.py`` measures it on the host (K
+concurrent jobs' summed throughput over one job's; two SARL trainings on two cores
+measured 1.5x, not 2x, since a training run is a learner and a collector process); where
+it was not measured for K jobs, K is assumed (every job has the cores it is given).
+Scenario, success and timeouts change
 an episode's length (a timeout runs 50 s where a success takes ~20 s): the prediction is
 an estimate for planning, stated with the rates it used, never a measured figure.
 """
@@ -31,6 +34,7 @@ from pathlib import Path
 #: Where the benchmarks write their results (relative to the working directory).
 EVAL_RATES = Path("benchmarks/results/eval_speed.json")
 TRAIN_RATES = Path("benchmarks/results/train_speed.json")
+CONCURRENCY = Path("benchmarks/results/concurrency.json")
 #: RL episodes of the reference schedule, which train_speed extrapolates.
 REFERENCE_RL_EPISODES = 10_000
 
@@ -107,6 +111,24 @@ def training_rates(train_speed: Mapping) -> dict[str, float]:
     return rates
 
 
+def concurrency_speedups(concurrency: Mapping) -> dict[str, dict[int, float]]:
+    """kind ("train" / "test") -> {jobs at once: throughput over one job's}, from a
+    ``concurrency.json`` payload (training layouts ``Kx1``: K single-threaded runs)."""
+    out: dict[str, dict[int, float]] = {"train": {}, "test": {}}
+    for kind, section, rate in (("train", "training", "rl_episodes_per_hour"),
+                                ("test", "testing", "test_episodes_per_hour")):
+        rows = [r for r in concurrency.get(section, {}).values() if r.get("threads", 1) == 1]
+        alone = [float(r[rate]) for r in rows if int(r["jobs"]) == 1]
+        if not alone:
+            continue
+        for row in rows:
+            if not float(row[rate]) > 0:
+                raise ValueError(f"concurrency {section} row for {row['jobs']} jobs has no "
+                                 f"positive {rate}: {row[rate]!r}")
+            out[kind][int(row["jobs"])] = float(row[rate]) / alone[0]
+    return out
+
+
 def interpolate(points: Sequence[tuple[int, float]], n: int) -> float:
     """Linear in ``n`` between measured crowd sizes, flat beyond them."""
     if not points:
@@ -120,10 +142,17 @@ def interpolate(points: Sequence[tuple[int, float]], n: int) -> float:
 
 
 def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
-            train_speed: Mapping | None) -> Prediction:
-    """The serial seconds the ``costs`` take at the measured rates."""
+            train_speed: Mapping | None, concurrency: Mapping | None = None) -> Prediction:
+    """The serial seconds the ``costs`` take at the measured rates, and the wall seconds
+    with each block's jobs at once (at the measured speed-up where ``concurrency`` has
+    one for that many jobs, linear otherwise)."""
     episodes = episode_rates(eval_speed) if eval_speed else {}
     trainings = training_rates(train_speed) if train_speed else {}
+    speedups = concurrency_speedups(concurrency) if concurrency else {"train": {}, "test": {}}
+
+    def at_once(cost: JobCost) -> float:
+        return speedups[cost.kind].get(cost.parallel, float(cost.parallel)) / cost.parallel
+
     out = Prediction()
     for cost in costs:
         if cost.remaining <= 0:
@@ -133,7 +162,7 @@ def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
             if cost.policy in episodes:
                 seconds = cost.remaining * interpolate(episodes[cost.policy], cost.n_humans)
                 out.test_s += seconds
-                out.wall_s += seconds / cost.parallel
+                out.wall_s += seconds / cost.parallel / at_once(cost)
             else:
                 out.unknown.append(f"test episodes of {cost.policy}")
         else:
@@ -141,7 +170,7 @@ def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
             if cost.policy in trainings:
                 seconds = trainings[cost.policy] * cost.remaining / REFERENCE_RL_EPISODES
                 out.train_s += seconds
-                out.wall_s += seconds / cost.parallel
+                out.wall_s += seconds / cost.parallel / at_once(cost)
             else:
                 out.unknown.append(f"training of {cost.policy}")
     out.unknown = sorted(set(out.unknown))
@@ -149,12 +178,13 @@ def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
 
 
 def load_rates(eval_path: str | os.PathLike = EVAL_RATES,
-               train_path: str | os.PathLike = TRAIN_RATES
-               ) -> tuple[dict | None, dict | None, list[str]]:
-    """(eval_speed, train_speed, the files read); a missing file gives None."""
-    eval_speed, train_speed = _read(Path(eval_path)), _read(Path(train_path))
-    read = [str(p) for p, d in ((eval_path, eval_speed), (train_path, train_speed)) if d]
-    return eval_speed, train_speed, read
+               train_path: str | os.PathLike = TRAIN_RATES,
+               concurrency_path: str | os.PathLike = CONCURRENCY,
+               ) -> tuple[dict | None, dict | None, dict | None, list[str]]:
+    """(eval_speed, train_speed, concurrency, the files read); a missing file gives None."""
+    loaded = [(path, _read(Path(path))) for path in (eval_path, train_path, concurrency_path)]
+    read = [str(path) for path, data in loaded if data]
+    return loaded[0][1], loaded[1][1], loaded[2][1], read
 
 
 def _hours(seconds: float) -> str:

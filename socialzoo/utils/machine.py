@@ -1,4 +1,5 @@
-"""What the machine did meanwhile: CPU time stolen by the hypervisor, for honest timings.
+"""What the machine did meanwhile (CPU time stolen by the hypervisor) and what it can do
+(its single-thread matrix-product rate), for honest timings.
 
 On a shared virtual machine the host can take a large share of the CPU ("steal" time in
 ``/proc/stat``); wall-time figures taken then are slower than the code. Training runs
@@ -8,6 +9,7 @@ read against it. Outside Linux the figures are ``None``.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 _STAT = Path("/proc/stat")
@@ -43,3 +45,25 @@ class StealMeter:
         delta = {k: end[k] - self.start[k] for k in end}
         total = sum(delta.values())
         return delta["steal"] / total if total > 0 else 0.0
+
+
+def gemm_gflops(size: int = 1024, repeats: int = 5) -> float:
+    """The host's float32 matrix-product rate (GFLOP/s): the best of ``repeats`` products
+    of two ``size`` x ``size`` matrices on torch's current thread count (benchmarks set 1).
+
+    The ceiling a network forward or optimizer batch can reach here: benchmarks report
+    their rates as ratios to it, which compare across hosts where minutes do not.
+    """
+    import torch
+
+    if size < 1 or repeats < 1:
+        raise ValueError(f"size and repeats must be >= 1, got {size!r}, {repeats!r}")
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    out = torch.empty(size, size)
+    torch.mm(a, b, out=out)  # warm up
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        torch.mm(a, b, out=out)
+        best = min(best, time.perf_counter() - start)
+    return 2.0 * size**3 / best / 1e9

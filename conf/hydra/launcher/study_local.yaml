@@ -1,7 +1,7 @@
 # Local parallel jobs on this machine (hydra-joblib-launcher: pip install 'socialzoo[study]').
 # The study's experiments use it by default. Jobs at once: study.jobs (the experiments set it
-# from the cores: one per core for evaluation, one per 2 cores for training, whose learner
-# runs beside a collector process); override with hydra.launcher.n_jobs=N.
+# from the cores: one per core, for evaluation and for training alike, as measured by
+# benchmarks/concurrency.py); override with hydra.launcher.n_jobs=N.
 defaults:
   - joblib
 

@@ -15,6 +15,7 @@ from socialzoo.experiments.study.report import report
 from socialzoo.experiments.study.run import run
 from socialzoo.experiments.study.ship import ship_runs
 from socialzoo.experiments.study_time import (
+    CONCURRENCY,
     EVAL_RATES,
     TRAIN_RATES,
     describe,
@@ -38,6 +39,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="test-episode rates of this host (benchmarks/eval_speed.py)")
     p_plan.add_argument("--train-rates", default=str(TRAIN_RATES), metavar="JSON",
                         help="training rates of this host (benchmarks/train_speed.py)")
+    p_plan.add_argument("--concurrency-rates", default=str(CONCURRENCY), metavar="JSON",
+                        help="jobs-at-once speed-ups of this host "
+                             "(benchmarks/concurrency.py)")
     p_run.add_argument("--dry-run", action="store_true", help="print the commands only")
     p_run.add_argument("--keep-going", action="store_true",
                        help="run the other multiruns when one fails")
@@ -76,9 +80,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 counts[job.status] += 1
             print(f"{len(jobs)} jobs: " + ", ".join(f"{n} {s}" for s, n in sorted(
                 counts.items())))
-            eval_speed, train_speed, sources = load_rates(args.eval_rates, args.train_rates)
-            print(describe(predict([job.cost() for job in jobs], eval_speed, train_speed),
-                           sources))
+            eval_speed, train_speed, concurrency, sources = load_rates(
+                args.eval_rates, args.train_rates, args.concurrency_rates)
+            print(describe(predict([job.cost() for job in jobs], eval_speed, train_speed,
+                                   concurrency), sources))
         elif args.command == "run":
             cmds = run(args.experiment, args.overrides, dry_run=args.dry_run,
                        keep_going=args.keep_going)

@@ -1,0 +1,167 @@
+"""Levers for the decision forward that were measured and not kept, kept measurable.
+
+The look-ahead scores 81 candidate states of N humans per decision. This times, on one
+thread and interleaved (each repeat runs every variant once, best repeat kept), the
+shipped evaluation against restructurings that compute the same values:
+
+* SARL (``SARLValueNet.trace``, the shipped inference path) against
+  - ``onednn``: every linear layer (with its ReLU fused) through oneDNN's
+    ``mkldnn._linear_pointwise`` instead of MKL's ``addmm`` + ``clamp_min_``;
+  - ``chunked``: the 81 candidates in 3 passes of 27 (a smaller working set per pass);
+* LSTM-RL (``nn.LSTM``, which runs oneDNN's fused RNN layer) against ``unrolled``: the
+  input projection of all N steps as one matrix product, then N steps of one recurrent
+  product and the gate arithmetic.
+
+For each it reports ms per decision, the speed-up over the shipped path (> 1: faster)
+and the largest absolute difference of the outputs. Writes JSON with the load average.
+
+    python benchmarks/forward_variants.py [--sizes 5 15 25] [--repeats 7] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+
+from socialzoo.networks.joint_state import ROBOT_STATE_DIM
+from socialzoo.networks.lstm_rl import LSTMRLValueNet
+from socialzoo.networks.sarl import SARLValueNet
+from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.machine import StealMeter, gemm_gflops
+
+ROOT = Path(__file__).resolve().parents[1]
+ACTIONS = 81
+
+
+def sarl_onednn(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
+    """SARL's fast evaluation with oneDNN linear layers (ReLU fused where there is one)."""
+    linear = torch.ops.mkldnn._linear_pointwise
+    b, n, f = states.shape
+    rows = b * n
+    mlp1, mlp2 = net._linears("mlp1"), net._linears("mlp2")
+    attention, mlp3 = net._linears("attention"), net._linears("mlp3")
+    a = states.reshape(rows, f)
+    for layer in mlp1:
+        a = linear(a, layer.weight, layer.bias, "relu", [], "")
+    e = a
+    first2, att0 = mlp2[0], attention[0]
+    h2, a1 = first2.out_features, att0.out_features
+    stacked = torch.cat([first2.weight, att0.weight[:, : net.embed_dim]], dim=0)
+    z = linear(e, stacked, None, "none", [], "")
+    r = (z[:, :h2] + first2.bias).clamp_min_(0)
+    glob = torch.addmm(att0.bias, e.view(b, n, -1).mean(dim=1),
+                       att0.weight[:, net.embed_dim :].t())
+    a = (z[:, h2:].view(b, n, a1) + glob.unsqueeze(1)).clamp_min_(0).view(rows, a1)
+    for layer in attention[1:-1]:
+        a = linear(a, layer.weight, layer.bias, "relu", [], "")
+    scores = torch.addmm(attention[-1].bias, a, attention[-1].weight.t()).view(b, n)
+    alpha = torch.softmax(scores, dim=1)
+    pooled = torch.bmm(alpha.unsqueeze(1), r.view(b, n, -1)).squeeze(1)
+    h = torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t())
+    a = torch.cat([states[:, 0, :ROBOT_STATE_DIM], h], dim=1)
+    for layer in mlp3[:-1]:
+        a = linear(a, layer.weight, layer.bias, "relu", [], "")
+    return torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t())
+
+
+def sarl_chunked(net: SARLValueNet, states: torch.Tensor, chunk: int = 27) -> torch.Tensor:
+    """SARL's fast evaluation over ``chunk`` candidates at a time."""
+    return torch.cat([net.trace(states[s : s + chunk]).value
+                      for s in range(0, states.shape[0], chunk)])
+
+
+def lstm_unrolled(lstm: torch.nn.LSTM, sequence: torch.Tensor) -> torch.Tensor:
+    """The final hidden state [B, H] of a one-layer batch-first LSTM from a zero state."""
+    b, n, f = sequence.shape
+    hidden = lstm.hidden_size
+    gates_in = torch.addmm(lstm.bias_ih_l0 + lstm.bias_hh_l0, sequence.reshape(b * n, f),
+                           lstm.weight_ih_l0.t()).view(b, n, 4 * hidden)
+    recurrent = lstm.weight_hh_l0.t()
+    h = c = None
+    for t in range(n):
+        gates = gates_in[:, t] if h is None else torch.addmm(gates_in[:, t], h, recurrent)
+        i, f_gate, g, o = gates.chunk(4, dim=1)
+        i, o, g = torch.sigmoid(i), torch.sigmoid(o), torch.tanh(g)
+        c = i * g if c is None else torch.addcmul(torch.sigmoid(f_gate) * c, i, g)
+        h = o * torch.tanh(c)
+    return h
+
+
+def _best(fns: dict[str, Callable[[], torch.Tensor]], repeats: int,
+          calls: int = 50) -> dict[str, float]:
+    """Best seconds per call of each function, the variants interleaved per repeat."""
+    for fn in fns.values():
+        for _ in range(5):
+            fn()
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - start) / calls)
+    return best
+
+
+def candidates(n_humans: int, generator: torch.Generator) -> torch.Tensor:
+    """81 candidate joint states of ``n_humans`` (random features, positive radii)."""
+    states = torch.randn(ACTIONS, n_humans, 13, generator=generator)
+    states[..., 10] = 0.3  # human radius > 0: no padding rows
+    return states
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[5, 15, 25])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--json", type=Path,
+                        default=ROOT / "benchmarks/results/forward_variants.json")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    steal = StealMeter()
+    torch.manual_seed(0)
+    sarl, lstm_rl = SARLValueNet().eval(), LSTMRLValueNet().eval()
+    lstm = lstm_rl.trunk.lstm
+    generator = torch.Generator().manual_seed(0)
+    has_onednn = torch.backends.mkldnn.is_available()
+    rows = []
+    print(f"{'network':8s} {'N':>3s} {'variant':9s} {'ms':>7s} {'speed-up':>8s} "
+          f"{'max |diff|':>10s}")
+    with torch.inference_mode():
+        for n in args.sizes:
+            states = candidates(n, generator)
+            sarl_fns = {"shipped": lambda s=states: sarl.trace(s).value,
+                        "chunked": lambda s=states: sarl_chunked(sarl, s)}
+            if has_onednn:
+                sarl_fns["onednn"] = lambda s=states: sarl_onednn(sarl, s)
+            lstm_fns = {"shipped": lambda s=states: lstm(s)[1][0][-1],
+                        "unrolled": lambda s=states: lstm_unrolled(lstm, s)}
+            for network, fns in (("sarl", sarl_fns), ("lstm_rl", lstm_fns)):
+                seconds = _best(fns, args.repeats)
+                reference = fns["shipped"]()
+                for variant, fn in fns.items():
+                    row = {"network": network, "n_humans": n, "variant": variant,
+                           "ms": 1e3 * seconds[variant],
+                           "speedup": seconds["shipped"] / seconds[variant],
+                           "max_abs_diff": float((fn() - reference).abs().max())}
+                    rows.append(row)
+                    print(f"{network:8s} {n:3d} {variant:9s} {row['ms']:7.3f} "
+                          f"{row['speedup']:8.2f} {row['max_abs_diff']:10.1e}")
+    payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                           "torch": torch.__version__, "torch_threads": 1,
+                           "gemm_gflops": gemm_gflops(), "load_average": os.getloadavg(),
+                           "cpu_steal_fraction": steal.fraction()},
+               "rows": rows}
+    atomic_write_text(args.json, json.dumps(payload, indent=2))
+    print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()

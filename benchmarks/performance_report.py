@@ -1,0 +1,293 @@
+"""docs/performance.md from the committed benchmark results in docs/performance/.
+
+Every figure on that page comes from these JSON files, which the benchmarks wrote on one
+host with the study's background trainings paused:
+
+    python benchmarks/eval_speed.py --episodes 5 --json docs/performance/eval_speed.json
+    python benchmarks/train_speed.py --out docs/performance/train_speed.json
+    python benchmarks/lockstep_speed.py --json docs/performance/lockstep_speed.json
+    python benchmarks/concurrency.py --rl-episodes 30 --test-episodes 20 \\
+        --json docs/performance/concurrency.json
+    python benchmarks/forward_variants.py --json docs/performance/forward_variants.json
+    python benchmarks/performance_report.py            # rewrites docs/performance.md
+    python benchmarks/performance_report.py --check    # exit 1 if the page is stale
+
+The training-time table also reads the shipped full-schedule model cards
+(``checkpoints/study/*/MODEL_CARD.md``, their measured wall time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs/performance"
+PAGE = ROOT / "docs/performance.md"
+CARDS = ROOT / "checkpoints/study"
+FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants")
+#: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
+FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
+TARGET_N = 15
+WALL_TIME = re.compile(r"\*\*Wall time\*\*: ([0-9.]+) min")
+RUN_NAME = re.compile(r"^(?P<policy>[a-z_]+?)_(?P<scenario>hs|cc|pt)_(?P<model>[a-z]+)_n\d+_s\d+$")
+
+
+def load(data_dir: Path = DATA) -> dict[str, dict]:
+    """The benchmark payloads by name; FileNotFoundError naming a missing one."""
+    out = {}
+    for name in FILES:
+        path = data_dir / f"{name}.json"
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} is missing: run the benchmark that writes it "
+                                    f"(see benchmarks/performance_report.py)")
+        out[name] = json.loads(path.read_text())
+    return out
+
+
+def card_wall_times(cards: Path = CARDS) -> list[tuple[str, str, float]]:
+    """(run name, policy, measured training minutes) of each shipped model card."""
+    rows = []
+    for card in sorted(cards.glob("*/MODEL_CARD.md")):
+        name = card.parent.name
+        match, parsed = WALL_TIME.search(card.read_text()), RUN_NAME.match(name)
+        if match and parsed:
+            rows.append((name, parsed["policy"], float(match.group(1))))
+    return rows
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows]
+
+
+def _verdict(value: float, target: float, at_least: bool) -> str:
+    met = value >= target if at_least else value <= target
+    return f"{value:.2f} ({'meets' if met else 'misses'} {'≥' if at_least else '≤'} {target:.2f})"
+
+
+def _host(payload: dict) -> str:
+    machine = payload.get("machine")
+    if isinstance(machine, dict):
+        load = machine.get("load_average") or machine.get("load_average_before")
+        steal = machine.get("cpu_steal_fraction")
+        return (f"{machine.get('cpus')} CPUs, torch {machine.get('torch')}, load average "
+                f"{load[0]:.2f} at the start, CPU stolen {0.0 if steal is None else steal:.1%}")
+    load, steal = payload["loadavg_before"], payload.get("steal_fraction")
+    return (f"{payload['cpu_count']} CPUs ({payload['machine']}), torch {payload['torch']}, "
+            f"load average {load[0]:.2f} at the start, "
+            f"CPU stolen {0.0 if steal is None else steal:.1%}")
+
+
+def evaluation_section(ev: dict) -> list[str]:
+    rows = ev["rows"]
+    out = ["## Test episodes: the decision forward against the GEMM rate", "",
+           f"`benchmarks/eval_speed.py`, {ev['episodes']} test episodes per cell (CC, HSFM "
+           f"humans, robot visible, seeds 1000 + k, one thread); {_host(ev)}. *Executed* FLOPs "
+           "are the matrix products torch runs for one decision; *literal* those of the "
+           "textbook network (SARL's `forward_reference`). The overhead is the share of an "
+           "episode that is not the network forward (env, the look-ahead's crowd "
+           "prediction, Python).", ""]
+    table = []
+    for r in rows:
+        learned = r["forward_flops"] > 0
+        table.append([r["policy"], str(r["n_humans"]), f"{r['gemm_gflops']:.1f}",
+                      f"{r['forward_flops'] / 1e6:.1f}" if learned else "–",
+                      f"{r['reference_flops'] / 1e6:.1f}" if learned else "–",
+                      f"{r['forward_ms']:.3f}" if learned else "–",
+                      f"{r['forward_gflops']:.1f}" if learned else "–",
+                      f"{r['forward_to_gemm']:.2f}" if learned else "–",
+                      f"{r['episode_ms']:.1f}", f"{r['overhead_fraction']:.2f}"])
+    out += _table(["policy", "N", "GEMM GFLOP/s", "MFLOP executed", "MFLOP literal",
+                   "forward ms", "forward GFLOP/s", "forward / GEMM", "episode ms",
+                   "overhead"], table)
+    out += ["", "(Each benchmark records the 1-minute load average at its start: a lagging "
+            "mean, still high a few seconds after the study's trainings were paused.)"]
+    at = {r["policy"]: r for r in rows if r["n_humans"] == TARGET_N}
+    out += ["", f"Targets at {TARGET_N} humans:", ""]
+    for policy in ("sarl", "lstm_rl_value", "lstm_rl"):
+        if policy in at:
+            r = at[policy]
+            out.append(f"* {policy}: forward / GEMM "
+                       f"{_verdict(r['forward_to_gemm'], FORWARD_TARGET, True)}, overhead "
+                       f"{_verdict(r['overhead_fraction'], OVERHEAD_TARGET, False)}")
+    if "sarl" in at:
+        r = at["sarl"]
+        out.append(f"* SARL executes {r['forward_flops'] / r['reference_flops']:.0%} of the "
+                   f"literal network's FLOPs per decision ({r['forward_flops'] / 1e6:.1f} vs "
+                   f"{r['reference_flops'] / 1e6:.1f} MFLOP).")
+    return out + [""]
+
+
+def lockstep_section(ls: dict) -> list[str]:
+    rows = ls["rows"]
+    out = ["## Trials in lockstep", "",
+           f"`benchmarks/lockstep_speed.py`: the same {rows[0]['trials']} trials one at a "
+           f"time and {rows[0]['batch_size']} in lockstep (`evaluate.py batch_size=B`), "
+           f"alternating; {_host(ls)}. *Identical* counts the episodes whose result rows "
+           "are equal field for field.", ""]
+    table = [[r["policy"], str(r["n_humans"]), f"{r['serial_ms_per_episode']:.1f}",
+              f"{r['lockstep_ms_per_episode']:.1f}", f"{r['speedup']:.2f}",
+              f"{r['identical_rows']}/{r['trials']}"] for r in rows]
+    out += _table(["policy", "N", "serial ms/episode", "lockstep ms/episode", "speed-up",
+                   "identical"], table)
+    identical = sum(r["identical_rows"] for r in rows)
+    total = sum(r["trials"] for r in rows)
+    return out + ["", f"{identical} of {total} episodes identical.", ""]
+
+
+def variants_section(fv: dict) -> list[str]:
+    out = ["## Levers measured and not kept", "",
+           "`benchmarks/forward_variants.py`: the shipped inference path against "
+           "restructurings that compute the same values, 81 candidates, one thread, "
+           f"interleaved; {_host(fv)}. A speed-up below 1 is slower.", ""]
+    table = [[r["network"], str(r["n_humans"]), r["variant"], f"{r['ms']:.3f}",
+              f"{r['speedup']:.2f}", f"{r['max_abs_diff']:.1e}"] for r in fv["rows"]]
+    return out + _table(["network", "N", "variant", "ms", "speed-up", "max abs diff"],
+                        table) + [
+        "", "Neither SARL variant wins at 5 and 15 humans, where most test decisions fall; at "
+        "25 humans the shipped path's time varies from run to run on this host (compare its "
+        "in-episode forward time in the first table), so that row ranks nothing. The "
+        "unrolled LSTM loses from 15 humans on: the recurrence is N dependent steps of a "
+        "small product and the gate arithmetic, latency-bound either way.", ""]
+
+
+def training_section(ts: dict) -> list[str]:
+    res = ts["results"]
+    out = ["## Training: the optimizer batch against the GEMM rate", "",
+           f"`benchmarks/train_speed.py` (HS, HSFM humans, batch {ts['settings']['batch']}, "
+           f"the reference schedule extrapolated); {_host(ts)}. *Learner* is the shipped "
+           "loop (SARL: the hand-written gradient of `socialzoo.rl.fused`), *autograd* the "
+           "same loop with autograd's gradient, *textbook* the literal network with autograd "
+           "and `torch.optim.SGD`. The batch's FLOPs count the forward and backward matrix "
+           "products as executed.", ""]
+    table = []
+    for policy, r in res.items():
+        if "ms_per_update" not in r:
+            continue
+        floor = ts["settings"]["rl_episodes"] * ts["settings"]["batches_per_episode"] \
+            * r["ms_per_update"] / 1e3 / 60
+        run = r["extrapolated_full_run_min"]["process_lag1"]
+        table.append([policy, str(r["n_humans"]), f"{r['ms_per_update']:.2f}",
+                      f"{r['ms_per_update_autograd']:.2f}",
+                      f"{r['ms_per_update_plain_pytorch']:.2f}", f"{r['batch_mflop']:.1f}",
+                      f"{r['batch_gflops']:.1f}", f"{r['gemm_gflops']:.1f}",
+                      f"{r['batch_gemm_fraction']:.2f}", f"{run:.1f}", f"{run / floor:.2f}"])
+    out += _table(["policy", "humans", "learner ms/batch", "autograd ms", "textbook ms",
+                   "MFLOP/batch", "batch GFLOP/s", "GEMM GFLOP/s", "batch / GEMM",
+                   "full run min (predicted)", "run / batches"], table)
+    if "sarl" in res:
+        r = res["sarl"]
+        floor = ts["settings"]["rl_episodes"] * ts["settings"]["batches_per_episode"] \
+            * r["ms_per_update"] / 1e3 / 60
+        run_ratio = r["extrapolated_full_run_min"]["process_lag1"] / floor
+        out += ["", f"SARL: batch / GEMM "
+                f"{_verdict(r['batch_gemm_fraction'], BATCH_TARGET, True)}; the hand-written "
+                f"gradient is {r['ms_per_update_autograd'] / r['ms_per_update']:.2f}x faster "
+                f"than autograd on the same forward; the predicted full run is "
+                f"{_verdict(run_ratio, RUN_TARGET, False)} times the million batches' time."]
+    for policy, r in res.items():
+        if "ms_per_update" in r:
+            continue
+        minutes = r["extrapolated_full_run_min"]
+        out += ["", f"{policy} (actor-critic): collection {r['collect_s_per_episode']:.3f} "
+                f"s/episode, PPO update {r['update_s_per_episode']:.3f} s/episode, imitation "
+                f"{r['il_ms_per_batch']:.2f} ms/batch; predicted full run "
+                f"{sum(minutes.values()):.1f} min."]
+    return out + [""]
+
+
+def concurrency_section(cc: dict) -> list[str]:
+    train, test = cc["training"], cc["testing"]
+    out = ["## Sharing the cores", "",
+           f"`benchmarks/concurrency.py`: real SARL training runs "
+           f"({cc['settings']['rl_episodes']} RL episodes each after a short imitation "
+           f"phase) and study test episodes ({cc['settings']['test_episodes']} per process), "
+           f"in each layout one after another; {_host(cc)}. Layout `JxT`: J runs at once, "
+           "each learner on T torch threads (each run also has its collector process).", ""]
+    alone = next(r for r in train.values() if r["jobs"] == 1 and r["threads"] == 1)
+    table = [[key, f"{r['rl_episodes_per_hour']:.0f}",
+              f"{r['rl_episodes_per_hour'] / alone['rl_episodes_per_hour']:.2f}",
+              f"{r['full_runs_per_day']:.1f}"] for key, r in train.items()]
+    out += _table(["training layout", "RL episodes/h (all runs)", "over 1x1",
+                   "full runs/day"], table)
+    alone_test = next(r for r in test.values() if r["jobs"] == 1)
+    out += [""] + _table(
+        ["test processes", "test episodes/h (all)", "over one"],
+        [[str(r["jobs"]), f"{r['test_episodes_per_hour']:.0f}",
+          f"{r['test_episodes_per_hour'] / alone_test['test_episodes_per_hour']:.2f}"]
+         for r in test.values()])
+    out += ["", "The study's defaults follow: one training run and one test process per core "
+            "(`study.jobs`), the learner single-threaded; `python -m socialzoo.study plan` "
+            "divides by these measured speed-ups.", ""]
+    return out
+
+
+def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> list[str]:
+    if not cards:
+        return []
+    res = ts["results"]
+    two = next((r for r in cc["training"].values() if r["jobs"] == 2 and r["threads"] == 1),
+               None)
+    alone = next(r for r in cc["training"].values() if r["jobs"] == 1 and r["threads"] == 1)
+    share = 2 * alone["rl_episodes_per_hour"] / two["rl_episodes_per_hour"] if two else None
+    out = ["## Full-schedule training runs: predicted and measured", "",
+           "Predicted: `train_speed`'s full reference run alone, and beside a second run "
+           "(slower by the measured two-run factor"
+           + (f", {share:.2f}x" if share else "") + "). Measured: the shipped model cards' "
+           "wall time (`checkpoints/study/`), taken while the host ran other study jobs and "
+           "this project's tests, as each run's stage notes say; it also holds the 10 "
+           "validation rounds of 100 episodes and the final evaluation, which the "
+           "prediction leaves out.", ""]
+    table = []
+    for name, policy, measured in cards:
+        r = res.get(policy)
+        if r is None:
+            continue
+        minutes = r["extrapolated_full_run_min"]
+        predicted = minutes.get("process_lag1", sum(minutes.values()))
+        table.append([name, f"{predicted:.1f}",
+                      f"{predicted * share:.1f}" if share else "–", f"{measured:.1f}"])
+    return out + _table(["run", "predicted alone (min)", "predicted beside one (min)",
+                         "measured (min)"], table) + [""]
+
+
+def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
+    lines = ["# Performance: the compute floor", "",
+             "What a test episode and a training batch cost on the host they were measured "
+             "on, as ratios to that host's single-thread float32 matrix-product (GEMM) rate: "
+             "the ratios compare across hosts, the milliseconds do not. Generated by "
+             "`benchmarks/performance_report.py` from the benchmark results committed in "
+             "`docs/performance/`; rerun the benchmarks on your machine to get its figures "
+             "(they write `benchmarks/results/`, which `python -m socialzoo.study plan` "
+             "reads).", ""]
+    lines += evaluation_section(data["eval_speed"])
+    lines += lockstep_section(data["lockstep_speed"])
+    lines += variants_section(data["forward_variants"])
+    lines += training_section(data["train_speed"])
+    lines += concurrency_section(data["concurrency"])
+    lines += stage_section(data["train_speed"], data["concurrency"], cards)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if the page is stale")
+    args = parser.parse_args(argv)
+    text = render(load(), card_wall_times())
+    if args.check:
+        if not PAGE.is_file() or PAGE.read_text() != text:
+            print(f"{PAGE} is stale: run python benchmarks/performance_report.py",
+                  file=sys.stderr)
+            return 1
+        return 0
+    PAGE.write_text(text)
+    print(f"wrote {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""docs/performance.md is generated from the committed benchmark results, and says so."""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _report():
+    spec = importlib.util.spec_from_file_location(
+        "performance_report", ROOT / "benchmarks/performance_report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_page_matches_the_committed_results():
+    report = _report()
+    assert report.main(["--check"]) == 0
+
+
+def test_a_changed_figure_changes_the_page_and_the_check_says_no(tmp_path, monkeypatch):
+    report = _report()
+    data = report.load()
+    page = report.render(data, report.card_wall_times())
+    changed = copy.deepcopy(data)
+    sarl = next(r for r in changed["eval_speed"]["rows"]
+                if r["policy"] == "sarl" and r["n_humans"] == report.TARGET_N)
+    sarl["forward_to_gemm"] = 0.99
+    other = report.render(changed, report.card_wall_times())
+    assert other != page
+    assert "forward / GEMM 0.99 (meets ≥ 0.70)" in other
+    stale = tmp_path / "performance.md"
+    stale.write_text(other)
+    monkeypatch.setattr(report, "PAGE", stale)
+    assert report.main(["--check"]) == 1
+
+
+def test_verdicts_and_a_missing_result(tmp_path):
+    report = _report()
+    assert report._verdict(0.65, 0.70, True) == "0.65 (misses ≥ 0.70)"
+    assert report._verdict(0.17, 0.20, False) == "0.17 (meets ≤ 0.20)"
+    for name in report.FILES[1:]:
+        (tmp_path / f"{name}.json").write_text(json.dumps({}))
+    with pytest.raises(FileNotFoundError, match="eval_speed.json is missing"):
+        report.load(tmp_path)
+
+
+def test_card_wall_times_read_the_generated_line(tmp_path):
+    report = _report()
+    card = tmp_path / "sarl_cc_orca_n5_s0" / "MODEL_CARD.md"
+    card.parent.mkdir()
+    card.write_text("* **Wall time**: 93.7 min of training (imitation and RL)\n")
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "MODEL_CARD.md").write_text("* **Wall time**: 1.0 min\n")
+    assert report.card_wall_times(tmp_path) == [("sarl_cc_orca_n5_s0", "sarl", 93.7)]
