@@ -171,24 +171,44 @@ def training_section(ts: dict) -> list[str]:
         floor = ts["settings"]["rl_episodes"] * ts["settings"]["batches_per_episode"] \
             * r["ms_per_update"] / 1e3 / 60
         run = r["extrapolated_full_run_min"]["process_lag1"]
+        slice_ = r.get("slice")
+        per_episode = ts["settings"]["batches_per_episode"] * r["ms_per_update"] / 1e3
         table.append([policy, str(r["n_humans"]), f"{r['ms_per_update']:.2f}",
                       f"{r['ms_per_update_autograd']:.2f}",
                       f"{r['ms_per_update_plain_pytorch']:.2f}", f"{r['batch_mflop']:.1f}",
                       f"{r['batch_gflops']:.1f}", f"{r['gemm_gflops']:.1f}",
-                      f"{r['batch_gemm_fraction']:.2f}", f"{run:.1f}", f"{run / floor:.2f}"])
+                      f"{r['batch_gemm_fraction']:.2f}", f"{run:.1f}",
+                      f"{slice_['wall_s_per_episode']:.3f}" if slice_ else "–",
+                      f"{slice_['wall_s_per_episode'] / per_episode:.2f}" if slice_ else "–"])
     out += _table(["policy", "humans", "learner ms/batch", "autograd ms", "textbook ms",
                    "MFLOP/batch", "batch GFLOP/s", "GEMM GFLOP/s", "batch / GEMM",
-                   "full run min (predicted)", "run / batches"], table)
+                   "full run min (predicted)", "RL s/episode (measured)",
+                   "measured / batches"], table)
+    out += ["", "*RL s/episode (measured)*: a real run's RL episodes (`Trainer`, the process "
+            "collector, `--slice` episodes after a short imitation phase), end to end; "
+            "*measured / batches* divides it by the episode's optimizer batches alone."]
     if "sarl" in res:
         r = res["sarl"]
         floor = ts["settings"]["rl_episodes"] * ts["settings"]["batches_per_episode"] \
             * r["ms_per_update"] / 1e3 / 60
         run_ratio = r["extrapolated_full_run_min"]["process_lag1"] / floor
-        out += ["", f"SARL: batch / GEMM "
-                f"{_verdict(r['batch_gemm_fraction'], BATCH_TARGET, True)}; the hand-written "
-                f"gradient is {r['ms_per_update_autograd'] / r['ms_per_update']:.2f}x faster "
-                f"than autograd on the same forward; the predicted full run is "
-                f"{_verdict(run_ratio, RUN_TARGET, False)} times the million batches' time."]
+        text = (f"SARL: batch / GEMM {_verdict(r['batch_gemm_fraction'], BATCH_TARGET, True)}; "
+                f"the hand-written gradient is "
+                f"{r['ms_per_update_autograd'] / r['ms_per_update']:.2f}x faster than autograd "
+                f"on the same forward; the RL part ")
+        if "slice" in r:
+            per_episode = ts["settings"]["batches_per_episode"] * r["ms_per_update"] / 1e3
+            measured = r["slice"]["wall_s_per_episode"] / per_episode
+            text += (f"measured over {r['slice']['episodes']} real episodes runs at "
+                     f"{_verdict(measured, RUN_TARGET, False)} times its batches' time "
+                     f"(predicted: {run_ratio:.2f}).")
+        else:
+            text += f"is predicted at {_verdict(run_ratio, RUN_TARGET, False)} times its batches."
+        out += ["", text, "", "What bounds the batch here: its matrix products are small "
+                "(100 or 500 rows, widths of at most 200), which MKL runs well below its "
+                "large-matrix rate on this AVX2 host, and the elementwise passes between them "
+                "(bias, ReLU masks, softmax) are memory-bound; the run itself adds almost "
+                "nothing to its batches."]
     for policy, r in res.items():
         if "ms_per_update" in r:
             continue
