@@ -1,7 +1,8 @@
 # SARL (trained value policy). Evaluate: python evaluate.py policy=sarl checkpoint=PATH
 # Train: python train.py policy=sarl (see conf/train.yaml).
 name: sarl
-params: {}              # robot-policy options for evaluate.py, e.g. predictor: constant_velocity
+params: {}              # robot-policy options for evaluate.py, e.g. predictor: constant_velocity,
+                        # precision: bfloat16 (native-bfloat16 hosts only; README, Precision)
 network:                # train.py: the value network (the reference's dims)
   mlp1_dims: [150, 100]
   mlp2_dims: [100, 50]

@@ -39,6 +39,9 @@ class LearnedValuePolicy(RobotPolicy):
         checkpoint: path of a ``train.py`` checkpoint (``best.pt`` / ``last.pt``).
         predictor: "constant_velocity" (default) or "model" (needs :meth:`bind`).
         network: an already built value network instead of a checkpoint (tests, training).
+        precision: of the network's forward, "float32" (default) or "bfloat16" (off by
+            default; only where the network's device does bfloat16 natively, refused
+            elsewhere when the policy is reset; :mod:`socialzoo.networks.precision`).
     """
 
     action_types = ("continuous", "discrete")
@@ -51,11 +54,13 @@ class LearnedValuePolicy(RobotPolicy):
     batch_rows: int | None = 4096
 
     def __init__(self, checkpoint: str | None = None, predictor: str = "constant_velocity",
-                 network: torch.nn.Module | None = None) -> None:
+                 network: torch.nn.Module | None = None, precision: str = "float32") -> None:
         from socialzoo.networks.checkpoint import load_policy_network
+        from socialzoo.networks.precision import check_precision_name
         from socialzoo.policies.lookahead import check_predictor
 
         check_predictor(predictor)
+        self.precision = check_precision_name(precision)
         self.predictor_name = predictor
         self.checkpoint_data = None
         if network is None:
@@ -77,7 +82,7 @@ class LearnedValuePolicy(RobotPolicy):
             raise ValueError(f"policy {self.name!r} scores robot-neighbour pairs: it needs "
                              "n_humans >= 1 or static obstacles the robot sees")
         if self.planner is None or self.planner.config != config:
-            self.planner = LookaheadPlanner(self.network, config)
+            self.planner = LookaheadPlanner(self.network, config, self.precision)
             self.predictor = HumanPredictor(config, self.predictor_name)
 
     def _next_humans(self, humans: np.ndarray, core=None):

@@ -50,6 +50,7 @@ from socialzoo.envs.reward import lookahead_min_distance, step_reward
 from socialzoo.envs.robot import discrete_action_set
 from socialzoo.networks.joint_state import lookahead_joint_states, rotated_joint_state
 from socialzoo.networks.numerics import flush_denormals
+from socialzoo.networks.precision import check_precision, forward_precision
 from socialzoo.sim import make_crowd_model
 
 PREDICTORS = ("model", "constant_velocity")
@@ -107,8 +108,14 @@ class LookaheadResult:
 class LookaheadPlanner:
     """Scores all discrete actions of B states with one value-network forward pass."""
 
-    def __init__(self, network: nn.Module, config: EnvConfig) -> None:
+    def __init__(self, network: nn.Module, config: EnvConfig,
+                 precision: str = "float32") -> None:
+        """``precision``: of the network's forward (:mod:`socialzoo.networks.precision`;
+        "bfloat16" only where the network's device does it natively)."""
         self.network = network
+        parameter = next(network.parameters(), None)
+        self.device = parameter.device if parameter is not None else torch.device("cpu")
+        self.precision = check_precision(precision, self.device)
         self.config = config
         self.action_set = discrete_action_set(config.robot_v_max)  # [A, 2] float64
         self._actions_t = torch.as_tensor(self.action_set, dtype=torch.float32)
@@ -190,7 +197,8 @@ class LookaheadPlanner:
         humans = np.asarray(humans, dtype=np.float64)
         rewards = self.rewards(robot, humans)
         states = self.next_joint_states(robot, next_position, next_velocity, humans[..., _HR])
-        with torch.inference_mode(), flush_denormals():
+        with torch.inference_mode(), flush_denormals(), \
+                forward_precision(self.precision, self.device):
             values = self.network(states)[..., 0].double().numpy()
         total = rewards + self.discount * values
         return LookaheadResult(total, rewards, np.argmax(total, axis=1))
