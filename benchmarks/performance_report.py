@@ -9,6 +9,7 @@ host with the study's background trainings paused:
     python benchmarks/concurrency.py --rl-episodes 30 --test-episodes 20 \\
         --json docs/performance/concurrency.json
     python benchmarks/forward_variants.py --json docs/performance/forward_variants.json
+    python benchmarks/decision_agreement.py --json docs/performance/decision_agreement.json
     python benchmarks/performance_report.py            # rewrites docs/performance.md
     python benchmarks/performance_report.py --check    # exit 1 if the page is stale
 
@@ -28,9 +29,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs/performance"
 PAGE = ROOT / "docs/performance.md"
 CARDS = ROOT / "checkpoints/study"
-FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants")
+FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants",
+         "decision_agreement")
 #: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
 FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
+AGREEMENT_TARGET = 0.999
 TARGET_N = 15
 WALL_TIME = re.compile(r"\*\*Wall time\*\*: ([0-9.]+) min")
 RUN_NAME = re.compile(r"^(?P<policy>[a-z_]+?)_(?P<scenario>hs|cc|pt)_(?P<model>[a-z]+)_n\d+_s\d+$")
@@ -120,6 +123,26 @@ def evaluation_section(ev: dict) -> list[str]:
                    f"literal network's FLOPs per decision ({r['forward_flops'] / 1e6:.1f} vs "
                    f"{r['reference_flops'] / 1e6:.1f} MFLOP).")
     return out + [""]
+
+
+def agreement_section(da: dict) -> list[str]:
+    rows = da["rows"]
+    out = ["## Same decisions as the literal network", "",
+           f"`benchmarks/decision_agreement.py`: the shipped SARL (`{da['checkpoint']}`) plays "
+           f"{rows[0]['trials']} test episodes per setting with its fast forward, and every "
+           "decision's 81 candidates are scored teacher-forced by the literal network "
+           "(`forward_reference`) too. *Top-2 gap*: for a decision whose greedy action "
+           "differs, the fast values' margin between their two best actions.", ""]
+    table = [[f"{r['scenario'].upper()}, {r['human_model'].upper()}", str(r["n_humans"]),
+              str(r["decisions"]), str(r["same_action"]), f"{r['max_value_diff']:.1e}",
+              ", ".join(f"{g:.1e}" for g in r["disagreement_top2_gaps"]) or "–"]
+             for r in rows]
+    out += _table(["setting", "N", "decisions", "same action", "max value diff",
+                   "top-2 gaps of the differing ones"], table)
+    share = da["same_action"] / da["decisions"]
+    met = "meets" if share >= AGREEMENT_TARGET else "misses"
+    return out + ["", f"{da['same_action']:,} of {da['decisions']:,} decisions take the same "
+                  f"action ({share:.3%}; {met} ≥ {AGREEMENT_TARGET:.1%}).", ""]
 
 
 def lockstep_section(ls: dict) -> list[str]:
@@ -285,6 +308,7 @@ def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
              "(they write `benchmarks/results/`, which `python -m socialzoo.study plan` "
              "reads).", ""]
     lines += evaluation_section(data["eval_speed"])
+    lines += agreement_section(data["decision_agreement"])
     lines += lockstep_section(data["lockstep_speed"])
     lines += variants_section(data["forward_variants"])
     lines += training_section(data["train_speed"])
