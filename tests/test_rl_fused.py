@@ -94,6 +94,25 @@ def test_no_grad_forward_equals_reference(dims):
         assert torch.allclose(net(states), ref, atol=1e-5)
 
 
+@pytest.mark.parametrize("dims", DIMS + [{"mlp2_dims": (20, 10, 5)}])
+@pytest.mark.parametrize("shape", [(1, 1), (81, 5), (162, 25)])
+def test_lean_inference_equals_the_training_trace(dims, shape):
+    torch.manual_seed(5)
+    net = SARLValueNet(**dims)
+    states = torch.randn(*shape, JOINT_STATE_DIM)
+    with torch.no_grad():
+        trace = net.trace(states)
+        value, alpha = net.infer(states)
+    torch.testing.assert_close(value, trace.value, rtol=1e-6, atol=1e-7)
+    torch.testing.assert_close(alpha, trace.alpha, rtol=1e-6, atol=1e-7)
+    with torch.no_grad():  # infer builds its stacked weight from the current parameters
+        net.mlp2[0].bias.add_(1.0)
+        moved = net.infer(states)[0]
+    assert not torch.allclose(moved, value)
+    torch.testing.assert_close(moved, net.forward_reference(states).detach(), atol=1e-5,
+                               rtol=1e-5)
+
+
 def test_flush_denormals_is_scoped_and_nestable():
     from socialzoo.networks.numerics import flush_denormals
 

@@ -115,14 +115,14 @@ class SARLValueNet(nn.Module):
         """states [..., N, 13] (N >= 1) -> values [..., 1] (and attention weights [..., N]).
 
         Without autograd (``no_grad`` / ``inference_mode``: action selection, target
-        values) it runs :meth:`trace`, which works in place on flat [rows, features]
+        values) it runs :meth:`infer`, which works in place on flat [rows, features]
         matrices.
         """
         if not torch.is_grad_enabled() and states.dim() >= 2:
             lead, (n, f) = states.shape[:-2], states.shape[-2:]
-            t = self.trace(states.reshape(-1, n, f))
-            value = t.value.view(*lead, 1)
-            return (value, t.alpha.view(*lead, n)) if return_attention else value
+            value, alpha = self.infer(states.reshape(-1, n, f))
+            value = value.view(*lead, 1)
+            return (value, alpha.view(*lead, n)) if return_attention else value
         x = states
         for layer in self.mlp1:
             x = layer(x)
@@ -150,6 +150,62 @@ class SARLValueNet(nn.Module):
         return (value, weights) if return_attention else value
 
     @torch.no_grad()
+    def infer(self, states: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(values [B, 1], attention weights [B, N]) of states [B, N, 13]: the evaluation
+        order of :meth:`trace`, keeping nothing.
+
+        It allocates fewer large temporaries (mlp2's first bias rides in the stacked
+        product, the attention's pre-activation is shifted and rectified in place): at 25
+        humans x 81 candidates each is over a megabyte, which glibc's allocator can map
+        fresh from the kernel on every call (page faults), and the shipped trace was up to
+        1.4x slower there (``benchmarks/forward_variants.py``).
+        """
+        b, n, f = states.shape
+        rows = b * n
+        mlp1, mlp2 = self._linears("mlp1"), self._linears("mlp2")
+        attention, mlp3 = self._linears("attention"), self._linears("mlp3")
+        a = states.reshape(rows, f)
+        for layer in mlp1:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+        e = a
+        first2, att0, last = mlp2[0], attention[0], attention[-1]
+        h2, a1 = first2.out_features, att0.out_features
+        stacked, stacked_bias = self._stacked()
+        z = torch.addmm(stacked_bias, e, stacked.t())  # [r pre-activation | W_e e_i]
+        r = z[:, :h2].clamp_min_(0)
+        for layer in mlp2[1:-1]:  # any further per-human layers (none by default)
+            r = torch.addmm(layer.bias, r, layer.weight.t()).clamp_min_(0)
+        glob = torch.addmm(
+            att0.bias, e.view(b, n, -1).mean(dim=1), att0.weight[:, self.embed_dim :].t()
+        )
+        att = z[:, h2:].view(b, n, a1)
+        att += glob.unsqueeze(1)
+        a = att.clamp_min_(0).view(rows, a1)
+        for layer in attention[1:-1]:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+        scores = torch.addmm(last.bias, a, last.weight.t()).view(b, n)
+        alpha = torch.softmax(scores, dim=1)
+        pooled = torch.bmm(alpha.unsqueeze(1), r.view(b, n, -1)).squeeze(1)
+        a = torch.cat(
+            [
+                states[:, 0, :ROBOT_STATE_DIM],
+                torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t()),
+            ],
+            dim=1,
+        )
+        for layer in mlp3[:-1]:
+            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+        return torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t()), alpha
+
+    def _stacked(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """[mlp2's first weight; attention W_e] and [its bias; 0] (rebuilt per call: the
+        optimizer updates the weights in place)."""
+        first2, att0 = self._linears("mlp2")[0], self._linears("attention")[0]
+        weight = torch.cat([first2.weight, att0.weight[:, : self.embed_dim]], dim=0)
+        bias = torch.cat([first2.bias, first2.bias.new_zeros(att0.out_features)])
+        return weight, bias
+
+    @torch.no_grad()
     def trace(self, states: torch.Tensor) -> SARLTrace:
         """The fast evaluation of states [B, N, 13] without autograd, keeping every
         intermediate the hand-written gradient (:mod:`socialzoo.rl.fused`) needs."""
@@ -168,7 +224,7 @@ class SARLValueNet(nn.Module):
         att0 = attention[0]
         h2, a1 = first2.out_features, att0.out_features
         w_glob = att0.weight[:, self.embed_dim :]
-        stacked = torch.cat([first2.weight, att0.weight[:, : self.embed_dim]], dim=0)
+        stacked = self._stacked()[0]
         z = torch.mm(e, stacked.t())
         r = (z[:, :h2] + first2.bias).clamp_min_(0)
         for layer in hidden:  # any further per-human layers (none by default)
