@@ -4,7 +4,9 @@ The look-ahead scores 81 candidate states of N humans per decision. This times, 
 thread and interleaved (each repeat runs every variant once, best repeat kept), the
 shipped evaluation against restructurings that compute the same values:
 
-* SARL (``SARLValueNet.trace``, the shipped inference path) against
+* SARL (``SARLValueNet.infer``, the shipped inference path) against
+  - ``trace``: the training pass that keeps its intermediates (the inference path
+    until ``infer`` replaced it; more large temporaries);
   - ``onednn``: every linear layer (with its ReLU fused) through oneDNN's
     ``mkldnn._linear_pointwise`` instead of MKL's ``addmm`` + ``clamp_min_``;
   - ``chunked``: the 81 candidates in 3 passes of 27 (a smaller working set per pass);
@@ -73,7 +75,7 @@ def sarl_onednn(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
 
 def sarl_chunked(net: SARLValueNet, states: torch.Tensor, chunk: int = 27) -> torch.Tensor:
     """SARL's fast evaluation over ``chunk`` candidates at a time."""
-    return torch.cat([net.trace(states[s : s + chunk]).value
+    return torch.cat([net.infer(states[s : s + chunk])[0]
                       for s in range(0, states.shape[0], chunk)])
 
 
@@ -137,7 +139,8 @@ def main() -> None:
     with torch.inference_mode():
         for n in args.sizes:
             states = candidates(n, generator)
-            sarl_fns = {"shipped": lambda s=states: sarl.trace(s).value,
+            sarl_fns = {"shipped": lambda s=states: sarl.infer(s)[0],
+                        "trace": lambda s=states: sarl.trace(s).value,
                         "chunked": lambda s=states: sarl_chunked(sarl, s)}
             if has_onednn:
                 sarl_fns["onednn"] = lambda s=states: sarl_onednn(sarl, s)

@@ -171,11 +171,13 @@ def variants_section(fv: dict) -> list[str]:
               f"{r['speedup']:.2f}", f"{r['max_abs_diff']:.1e}"] for r in fv["rows"]]
     return out + _table(["network", "N", "variant", "ms", "speed-up", "max abs diff"],
                         table) + [
-        "", "Neither SARL variant wins at 5 and 15 humans, where most test decisions fall; at "
-        "25 humans the shipped path's time varies from run to run on this host (compare its "
-        "in-episode forward time in the first table), so that row ranks nothing. The "
-        "unrolled LSTM loses from 15 humans on: the recurrence is N dependent steps of a "
-        "small product and the gate arithmetic, latency-bound either way.", ""]
+        "", "*trace* is the training pass, which was also the inference path before "
+        "`SARLValueNet.infer`: at 25 humans its megabyte-sized temporaries are mapped afresh "
+        "by glibc's allocator on every call. No other SARL variant wins at 5 and 15 humans, "
+        "where most test decisions fall, and oneDNN's lead at 25 alone is not worth a second "
+        "code path through a private operator. The unrolled LSTM loses from 15 humans on: "
+        "the recurrence is N dependent steps of a small product and the gate arithmetic, "
+        "latency-bound either way.", ""]
 
 
 def training_section(ts: dict) -> list[str]:
