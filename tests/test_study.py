@@ -455,3 +455,17 @@ def test_cross_model_curves_are_normalised_by_the_training_model():
     assert curves == {"space_compliance": {"ORCA-on-SFM": [(5, 1.5)],
                                            "ORCA-on-HSFM": [(5, pytest.approx(0.6))]}}
     assert study.cross_model_ratios(rows[:2], ["space_compliance"]) == {}
+
+
+@pytest.mark.parametrize("policy", ["sarl", "cadrl", "lstm_rl_value", "lstm_rl", "bp"])
+def test_value_policies_are_tested_with_the_crowds_model_as_the_reference(policy):
+    """The reference's test runs scored the look-ahead with the humans' next state from the
+    crowd's motion model (CrowdNav's query_env), so the study tests every value policy so;
+    the others have no look-ahead and no predictor option."""
+    cfg = hydra_configs._compose(study.primary_config("study_test_main"),
+                                 ["+experiment=study_test_main", f"policy={policy}"])
+    params = OmegaConf.to_container(cfg.policy.params, resolve=True)
+    if policy in ("sarl", "cadrl", "lstm_rl_value"):
+        assert params["predictor"] == "model"
+    else:
+        assert "predictor" not in params

@@ -1,8 +1,10 @@
 # SARL (trained value policy). Evaluate: python evaluate.py policy=sarl checkpoint=PATH
 # Train: python train.py policy=sarl (see conf/train.yaml).
 name: sarl
-params: {}              # robot-policy options for evaluate.py, e.g. predictor: constant_velocity,
-                        # precision: bfloat16 (native-bfloat16 hosts only; README, Precision)
+params:                 # robot-policy options for evaluate.py
+  predictor: model      # the reference's test runs: the look-ahead queries the crowd's model
+                        # (constant_velocity: CrowdNav's alternative, from the observation)
+                        # also precision: bfloat16 (native-bfloat16 hosts only; README)
 network:                # train.py: the value network (the reference's dims)
   mlp1_dims: [150, 100]
   mlp2_dims: [100, 50]

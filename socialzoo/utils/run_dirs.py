@@ -158,7 +158,7 @@ CONFIG_SECTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ..
     "train": (("scenario", "human_model", "policy", "n_humans", "seed", "env", "il", "train",
                "ac", "final_eval_episodes"),
               ("train.episodes", "final_eval_episodes", "train.threads", "il.slots",
-               "ac.slots"),
+               "ac.slots", "policy.params"),  # policy.params: evaluate.py's options only
               ("policy.name", "scenario.name", "human_model.name", "n_humans", "seed")),
     "learned_humans": (("scenario", "human_model", "n_humans", "seed", "env", "mappo"),
                        ("mappo.iterations", "mappo.eval_episodes", "mappo.threads"),
