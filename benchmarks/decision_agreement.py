@@ -10,7 +10,8 @@ action is the same, the largest value difference, and for each disagreement the 
 between the two best actions' values (a float32 round-off tie is ~1e-7).
 
 Settings: the SARL main block's scenarios (CC, PT) x test models (ORCA, SFM, HSFM) x 5 /
-15 / 25 humans, ``--trials`` per setting (seeds 1000 + k), robot visible. Writes JSON.
+15 / 25 humans, ``--trials`` per setting (seeds 1000 + k), robot visible, the look-ahead
+querying the crowd's model (the study's protocol). Writes JSON.
 
     python benchmarks/decision_agreement.py [--trials 20] [--sizes 5 15 25] [--json PATH]
 """
@@ -80,6 +81,7 @@ def main() -> None:
         for model in ("orca", "sfm", "hsfm"):
             for n in args.sizes:
                 setting = EvalSetting(policy="sarl", trials=args.trials,
+                                      policy_params={"predictor": "model"},  # the study's
                                       checkpoint=str(CHECKPOINT),
                                       env={"scenario": scenario, "human_model": model,
                                            "n_humans": n, "robot_visible": True})

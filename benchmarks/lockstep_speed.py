@@ -27,6 +27,7 @@ import torch
 
 from socialzoo.experiments.evaluation import EvalSetting, build, run_episode
 from socialzoo.experiments.lockstep import run_lockstep
+from socialzoo.policies.learned import VALUE_NETWORKS
 from socialzoo.utils.io import atomic_write_text
 from socialzoo.utils.machine import StealMeter
 
@@ -39,6 +40,12 @@ CHECKPOINTS = {
 }
 
 
+def study_params(policy: str) -> dict:
+    """The study's test options of a policy: the value policies' look-ahead queries the
+    crowd's model (``conf/policy/*.yaml``)."""
+    return {"predictor": "model"} if policy in VALUE_NETWORKS else {}
+
+
 def _same(a: dict, b: dict) -> bool:
     return a.keys() == b.keys() and all(
         a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k]))
@@ -48,7 +55,7 @@ def _same(a: dict, b: dict) -> bool:
 def measure(policy: str, n_humans: int, trials: int, batch_size: int,
             repeats: int) -> dict:
     checkpoint = CHECKPOINTS.get(policy)
-    setting = EvalSetting(policy=policy, trials=trials,
+    setting = EvalSetting(policy=policy, trials=trials, policy_params=study_params(policy),
                           checkpoint=None if checkpoint is None else str(ROOT / checkpoint),
                           env={"scenario": "cc", "human_model": "hsfm", "n_humans": n_humans})
     env, serial_policy = build(setting)
