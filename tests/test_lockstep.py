@@ -26,6 +26,12 @@ CASES = [
     ("cadrl", str(ROOT / "checkpoints/study_scale0.05/cadrl_hs_hsfm_n1_s0/best.pt"),
      {"scenario": "rc", "human_model": "hsfm", "n_humans": 3}),
 ]
+#: The study's protocol: the value policies' look-ahead queries the crowd's model.
+MODEL_CASES = [
+    ("sarl", SARL, {"scenario": "pt", "human_model": "sfm", "n_humans": 6}),
+    ("cadrl", str(ROOT / "checkpoints/study_scale0.05/cadrl_hs_hsfm_n1_s0/best.pt"),
+     {"scenario": "cc", "human_model": "orca", "n_humans": 5}),
+]
 
 
 def _same(a: dict, b: dict) -> bool:
@@ -34,10 +40,13 @@ def _same(a: dict, b: dict) -> bool:
         for k in a)
 
 
-@pytest.mark.parametrize(("policy", "checkpoint", "env"), CASES,
-                         ids=[f"{p}-{e['scenario']}" for p, _, e in CASES])
-def test_lockstep_rows_are_the_serial_rows(policy, checkpoint, env):
-    setting = EvalSetting(policy=policy, checkpoint=checkpoint, trials=5,
+@pytest.mark.parametrize(("policy", "checkpoint", "env", "params"),
+                         [(*case, {}) for case in CASES]
+                         + [(*case, {"predictor": "model"}) for case in MODEL_CASES],
+                         ids=[f"{p}-{e['scenario']}" for p, _, e in CASES]
+                         + [f"{p}-{e['scenario']}-model" for p, _, e in MODEL_CASES])
+def test_lockstep_rows_are_the_serial_rows(policy, checkpoint, env, params):
+    setting = EvalSetting(policy=policy, checkpoint=checkpoint, trials=5, policy_params=params,
                           env={**env, "time_limit": 20.0})
     serial_env, serial_policy = build(setting)
     seeds = [1000 + k for k in range(5)]
