@@ -6,10 +6,11 @@ written by ``train.py`` (see :mod:`socialzoo.networks.checkpoint`) and acts gree
 one-step look-ahead over the 81 actions (:mod:`socialzoo.policies.lookahead`).
 
 The humans' next state for the look-ahead: the robot policy interface only sees the
-observation, so by default the policy predicts it at constant velocity (CrowdNav's
-choice). :meth:`LearnedValuePolicy.bind` hands it an env's
+observation, so a policy built on its own predicts it at constant velocity (CrowdNav's
+alternative to querying the env). :meth:`LearnedValuePolicy.bind` hands it an env's
 :class:`~socialzoo.envs.core.SocialNavCore`, after which ``predictor="model"`` queries the
-crowd's motion model as the reference's test runs did.
+crowd's motion model as the reference's test runs did; ``evaluate.py`` and the study's
+test blocks bind the env and use ``predictor="model"`` (``conf/policy/*.yaml``).
 
 The static obstacles the robot sees are neighbours like the humans (rows after them,
 velocity 0): the value network takes them as static humans, the look-ahead keeps them
