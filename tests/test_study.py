@@ -302,6 +302,11 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert all(r["train_scenario"] == "cc" and r["train_human_model"] == "sfm"
                and r["train_run"] == "sarl_cc_sfm_n2_s0" and r["complete"] == "True"
                for r in sarl)
+    # the look-ahead as the summaries record it: the study's protocol for SARL, none for BP
+    assert {r["look_ahead"] for r in sarl} == {"model"}
+    assert {r["look_ahead"] for r in table if r["policy"] != "sarl"} == {""}
+    assert all(json.loads((Path(r["run_dir"]) / "summary.json").read_text())["setting"]
+               ["look_ahead"] == "model" for r in sarl)
     for row in table:  # each setting's mean is its episodes' mean, by the study's rule
         with (Path(row["run_dir"]) / "episodes.csv").open(newline="") as handle:
             episodes = list(csv.DictReader(handle))
@@ -469,3 +474,30 @@ def test_value_policies_are_tested_with_the_crowds_model_as_the_reference(policy
         assert params["predictor"] == "model"
     else:
         assert "predictor" not in params
+
+
+def _setting_row(policy, train_run="", look_ahead="", commit=""):
+    return {"policy": policy, "train_run": train_run, "look_ahead": look_ahead,
+            "study_commit": commit}
+
+
+def test_a_report_says_when_its_value_policies_were_tested_on_different_look_aheads():
+    from socialzoo.experiments.study.report import _protocol_lines
+
+    same = [_setting_row("sarl", "sarl_hs_hsfm_n5_s0", "model", "abc1234"),
+            _setting_row("cadrl", "cadrl_hs_orca_n1_s0", "model", "abc1234"),
+            _setting_row("bp")]
+    assert _protocol_lines(same) == [
+        "- The value policies' look-ahead (the humans' next state when an action is scored): "
+        "the crowd's motion model (the reference's protocol) in 2 settings.",
+        "- Test code (each block's `study_commit`, settings per commit): `abc1234` (2), "
+        "not recorded (1)."]
+    mixed = [*same, _setting_row("sarl", "sarl_hs_sfm_n5_s0", "constant_velocity"),
+             _setting_row("cadrl", "cadrl_hs_sfm_n1_s0")]
+    look_ahead = _protocol_lines(mixed)[0]
+    assert "the crowd's motion model (the reference's protocol) in 2 settings " \
+           "(cadrl_hs_orca_n1_s0, sarl_hs_hsfm_n5_s0)" in look_ahead
+    assert "constant velocity from the observation in 1 settings (sarl_hs_sfm_n5_s0)" \
+        in look_ahead
+    assert look_ahead.endswith("not recorded in 1 settings (cadrl_hs_sfm_n1_s0).")
+    assert _protocol_lines([_setting_row("bp"), _setting_row("lstm_rl", "lstm_rl_x")]) == []

@@ -165,6 +165,13 @@ def build(setting: EvalSetting, device: str = "cpu"):
     return env, policy
 
 
+def look_ahead(policy: Any) -> str | None:
+    """How a value policy's look-ahead predicts the humans' next state ("model": the crowd's
+    own motion model, the reference's test protocol; "constant_velocity": from the
+    observation), None for a policy without one (baselines, actor-critic LSTM-RL)."""
+    return getattr(policy, "predictor_name", None)
+
+
 def run_episode(env, policy, seed: int,
                 attention: list | None = None) -> tuple[dict[str, Any], Any]:
     """Run one episode with ``env.reset(seed=seed)``; returns (metrics row, EpisodeRecord).
@@ -416,7 +423,7 @@ def adoption_identity(run_dir: Path, config: Mapping[str, Any]) -> tuple[RunIden
 def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_episodes: int,
                      progress: bool, chunk: int, config: Mapping[str, Any] | None,
                      device: str = "cpu", batch_size: int = 1) -> dict[str, Any]:
-    env, _ = build(setting, device)  # fail fast, before any episode runs
+    env, policy = build(setting, device)  # fail fast, before any episode runs
     from socialzoo.envs.core import check_layouts
 
     check_layouts(env.config, (setting.seed_offset + k for k in range(setting.trials)),
@@ -465,7 +472,8 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
             bar.close()
     rows.sort(key=lambda r: r["trial"])  # aggregates in trial order, whatever finished first
     summary = {"setting": {**setting.row_prefix(), "trials": setting.trials,
-                           "seed_offset": setting.seed_offset},
+                           "seed_offset": setting.seed_offset,
+                           "look_ahead": look_ahead(policy)},
                **summary_stamp(identity, len(rows)),
                **summarize_rows(rows)}
     write_json(run_dir / "summary.json", summary)

@@ -90,6 +90,7 @@ def run_summary(tests: Sequence[Mapping], trains: Sequence[Mapping],
              f"{'/'.join(map(str, trials)) or '0'} trials per setting, {count:,} episodes"
              + (" (per-episode results committed)." if episodes else
                 " (per-episode results not committed).")]
+    lines += _protocol_lines(tests)
     if trains:
         walls = [float(r["wall_s"]) for r in trains if str(r.get("wall_s", "")) != ""]
         rl = sorted({str(r["episodes"]) for r in trains})
@@ -99,6 +100,41 @@ def run_summary(tests: Sequence[Mapping], trains: Sequence[Mapping],
                      f"{sum(walls) / 60:.1f} min ({min(walls) / 60:.1f}–"
                      f"{max(walls) / 60:.1f} min per run).")
     return "\n".join(lines) + "\n"
+
+
+def _protocol_lines(tests: Sequence[Mapping]) -> list[str]:
+    """The value policies' look-ahead and the test blocks' commits, as the table records
+    them, so a report mixing protocols or code versions says so."""
+    from socialzoo.policies.learned import VALUE_NETWORKS
+
+    kinds: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    commits: dict[str, int] = defaultdict(int)
+    for row in tests:
+        name = str(row.get("train_run") or row["policy"])
+        if row.get("look_ahead") or row["policy"] in VALUE_NETWORKS:
+            kinds[str(row.get("look_ahead") or "")][name] += 1
+        commits[str(row.get("study_commit") or "")] += 1
+    lines = []
+    if kinds:
+        words = {"model": "the crowd's motion model (the reference's protocol)",
+                 "constant_velocity": "constant velocity from the observation",
+                 "": "not recorded"}
+        parts = []
+        for kind in sorted(kinds, key=lambda k: (k == "", k != "model", k)):
+            runs = kinds[kind]
+            part = f"{words.get(kind, kind)} in {sum(runs.values()):,} settings"
+            if len(kinds) > 1:
+                part += f" ({', '.join(sorted(runs))})"
+            parts.append(part)
+        lines.append("- The value policies' look-ahead (the humans' next state when an "
+                     "action is scored): " + "; ".join(parts) + ".")
+    if any(commits):
+        listed = ", ".join(f"`{c}` ({n:,})" if c else f"not recorded ({n:,})"
+                           for c, n in sorted(commits.items(), key=lambda kv: (not kv[0],
+                                                                                kv[0])))
+        lines.append(f"- Test code (each block's `study_commit`, settings per commit): "
+                     f"{listed}.")
+    return lines
 
 
 def generated_blocks(tests: Sequence[Mapping], trains: Sequence[Mapping],

@@ -24,7 +24,7 @@ log = logging.getLogger(__name__)
 #: Setting columns of ``study_table.csv`` (then mean, ci95 and count of every metric).
 TABLE_COLUMNS = ("run_dir", "policy", "train_run", "train_scenario", "train_human_model",
                  "scenario", "human_model", "n_humans", "noise", "robot_visible", "trials",
-                 "episodes", "complete", "scale", "checkpoint")
+                 "episodes", "complete", "scale", "checkpoint", "look_ahead", "study_commit")
 TRAINING_COLUMNS = ("run_dir", "policy", "scenario", "human_model", "n_humans", "seed",
                     "scale", "episodes", "il_episodes", "best_validation_return",
                     "best_episode", "final_episodes", "final_success", "final_collision",
@@ -151,7 +151,9 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
            "n_humans": int(setting["n_humans"]), "noise": float(setting["noise"]),
            "robot_visible": bool(setting["robot_visible"]), "trials": trials,
            "episodes": episodes, "complete": episodes >= trials,
-           "scale": config.get("scale", ""), "checkpoint": checkpoint}
+           "scale": config.get("scale", ""), "checkpoint": checkpoint,
+           "look_ahead": _look_ahead(setting, config),
+           "study_commit": config.get("study_commit") or ""}
     stats = summary.get("metrics") or {}
     for name in metrics:
         entry = stats.get(name) or {}
@@ -159,6 +161,16 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
             value = entry.get(key)
             row[name + suffix] = math.nan if value is None else value
     return row
+
+
+def _look_ahead(setting: Mapping, config: Mapping) -> str:
+    """A value policy's look-ahead ("model" / "constant_velocity") as the summary records
+    it, else as its config states it; "" when neither does (a policy without one, or a
+    result written before the summaries recorded it)."""
+    if setting.get("look_ahead"):
+        return str(setting["look_ahead"])
+    params = (config.get("policy") or {}).get("params") or {}
+    return str(params.get("predictor") or "")
 
 
 def _train_row(run_dir: Path, summary: dict, config: dict) -> dict:
