@@ -47,7 +47,8 @@ def test_prediction_by_hand():
     assert p.test_episodes == 113 and p.train_jobs == 2  # cadrl's finished run is not left
     assert p.unknown == ["test episodes of cadrl"]
     text = describe(p, ["a.json"])
-    assert text.startswith("predicted wall time of what is left: 1.0 h with the study's jobs")
+    assert text.startswith("predicted wall time of what is left (less what has no measured "
+                           "rate): 1.0 h with the study's jobs")
     assert "not counted (no measured rate): test episodes of cadrl" in text
 
 
@@ -77,6 +78,10 @@ def test_missing_bad_and_empty_inputs(tmp_path):
     assert describe(predict([], EVAL, TRAIN), ["a"]) == "predicted wall time: nothing left to run"
     assert "no measured rates on this host" in describe(
         predict([JobCost("test", "sarl", 5, 1)], None, None), [])
+    # rates were read, but none is for the jobs left: no "0 min" prediction
+    nothing = describe(predict([JobCost("test", "orca", 5, 1)], EVAL, TRAIN), ["a"])
+    assert nothing.startswith("predicted wall time: no measured rate on this host for any job "
+                              "left (test episodes of orca); run `python benchmarks/eval_speed")
     assert load_rates(tmp_path / "none.json", tmp_path / "none2.json",
                       tmp_path / "none3.json") == (None, None, None, [])
     bad = tmp_path / "bad.json"

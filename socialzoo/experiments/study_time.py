@@ -195,15 +195,20 @@ def describe(prediction: Prediction, sources: Sequence[str]) -> str:
     """The plan's closing lines."""
     if prediction.train_jobs == 0 and prediction.test_episodes == 0:
         return "predicted wall time: nothing left to run"
+    measure = ("run `python benchmarks/eval_speed.py` and `python benchmarks/train_speed.py` "
+               f"(they write {EVAL_RATES} and {TRAIN_RATES})")
     if not sources:
-        return ("predicted wall time: no measured rates on this host; run "
-                "`python benchmarks/eval_speed.py` and `python benchmarks/train_speed.py` "
-                f"(they write {EVAL_RATES} and {TRAIN_RATES})")
-    lines = [f"predicted wall time of what is left: {_hours(prediction.wall_s)} with the "
+        return f"predicted wall time: no measured rates on this host; {measure}"
+    if prediction.unknown and prediction.serial_s == 0:
+        return ("predicted wall time: no measured rate on this host for any job left ("
+                + ", ".join(prediction.unknown) + f"); {measure}")
+    what = "what is left" + (" (less what has no measured rate)" if prediction.unknown else "")
+    lines = [f"predicted wall time of {what}: {_hours(prediction.wall_s)} with the "
              f"study's jobs at once ({_hours(prediction.serial_s)} one job at a time: "
              f"{prediction.train_jobs} training run(s) {_hours(prediction.train_s)}, "
              f"{prediction.test_episodes:,} test episodes {_hours(prediction.test_s)}); "
              f"rates from {', '.join(sources)}"]
     if prediction.unknown:
-        lines.append("  not counted (no measured rate): " + ", ".join(prediction.unknown))
+        lines.append("  not counted (no measured rate): " + ", ".join(prediction.unknown)
+                     + f"; to count them, {measure}")
     return "\n".join(lines)
