@@ -9,6 +9,7 @@ import importlib.util
 import itertools
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -353,6 +354,34 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert len(study.read_episode_archives(grown / "episodes")) == 6
     with pytest.raises(ValueError, match="both in a run tree and in a written report"):
         study.report([grown, results / "ssp"], grown, figures=False)
+    # a run grows by a later block: its archive keeps the settings already written, whose
+    # run directories are gone (a report committed from another worktree)
+    bp_2, bp_4 = tmp_path / "gone/bp/cc_sfm_n2_noise0.0", results / "bp/cc_sfm_n4_noise0.0"
+    shutil.copytree(results / "bp/cc_sfm_n2_noise0.0", bp_2)
+    by_run = tmp_path / "by_run"
+    study.report([bp_2], by_run, figures=False)
+    shutil.rmtree(tmp_path / "gone")
+    study.report([by_run, bp_4], by_run, figures=False)
+    assert sorted((e["n_humans"], e["trial"]) for e in
+                  study.read_episode_archives(by_run / "episodes")) == \
+        [(2, 0), (2, 1), (4, 0), (4, 1)]
+    # a rerun replaces the written setting, table row and episodes, only when asked to
+    rerun = tmp_path / "rerun/bp/cc_sfm_n2_noise0.0"
+    shutil.copytree(results / "bp/cc_sfm_n2_noise0.0", rerun)
+    with pytest.raises(ValueError, match="--replace"):
+        study.report([by_run, rerun.parent], by_run, figures=False)
+    study.report([by_run, rerun.parent], by_run, figures=False, replace=True)
+    episodes = study.read_episode_archives(by_run / "episodes")
+    assert sorted((e["n_humans"], e["run_dir"]) for e in episodes) == \
+        [(2, str(rerun)), (2, str(rerun)), (4, str(bp_4)), (4, str(bp_4))]
+    assert sorted(r["run_dir"] for r in study.read_table(by_run / "study_table.csv")) == \
+        sorted([str(rerun), str(bp_4)])
+    # a written report whose archives lost a setting's episodes is refused
+    table = (by_run / "study_table.csv").read_text()
+    (by_run / "study_table.csv").write_text(table.replace(str(bp_4), str(tmp_path / "other")))
+    with pytest.raises(ValueError, match=r"disagree with its episode archives.*other \(table 2, "
+                                         r"archived 0\)"):
+        study.report([by_run], tmp_path / "out2", figures=False)
     # touching the checkpoint changes nothing: its tests name it by content
     checkpoint = runs / "sarl_cc_sfm_n2_s0/checkpoints/best.pt"
     later = time.time() + 60

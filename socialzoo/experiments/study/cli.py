@@ -56,6 +56,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                "test table of their run")
     p_report.add_argument("--docs", nargs="+", default=[], metavar="FILE",
                           help="Markdown files whose generated blocks are rewritten")
+    p_report.add_argument("--replace", action="store_true",
+                          help="a setting both in a written report and a run tree is the run "
+                               "tree's (a rerun test block); refused without it")
     p_report.add_argument("--training-table", nargs="+", default=[], metavar="CSV",
                           dest="training_tables",
                           help="training_table.csv of an earlier report: its training "
@@ -98,7 +101,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             result = report(args.runs_dirs, args.out, pdf=args.pdf,
                             figures=not args.no_figures, cards=args.cards,
-                            documents=args.docs, training_tables=args.training_tables)
+                            documents=args.docs, training_tables=args.training_tables,
+                            replace=args.replace)
             print(result.table)
             if result.training_table is not None:
                 print(result.training_table)

@@ -211,41 +211,81 @@ SETTING_KEY = ("policy", "checkpoint", "scenario", "human_model", "n_humans", "n
                "robot_visible")
 
 
-def _load(runs_dirs: Sequence[str | os.PathLike]) -> tuple[list[dict], list[dict], list[dict],
-                                                            bool, list[Path]]:
-    """(tests, trains, episodes, from_runs, archives read) of the directories: run trees
-    are collected (:func:`collect`), written reports read back (their tables and
-    ``episodes/``). ValueError when a setting is both in a written report and a run tree
-    (the report would count its episodes twice)."""
+def _check_archives(folder: Path, table: Sequence[Mapping], archived: Sequence[Mapping]
+                    ) -> None:
+    """ValueError unless the written report's archives hold each table row's episodes."""
+    counts: dict[str, int] = defaultdict(int)
+    for episode in archived:
+        counts[str(episode["run_dir"])] += 1
+    rows = {str(row["run_dir"]): int(float(row["episodes"] or 0)) for row in table}
+    wrong = [f"{run_dir} (table {n}, archived {counts.get(run_dir, 0)})"
+             for run_dir, n in rows.items() if counts.get(run_dir, 0) != n]
+    wrong += [f"{run_dir} (archived {n}, not in the table)" for run_dir, n in counts.items()
+              if run_dir not in rows]
+    if wrong:
+        raise ValueError(f"{folder}: {len(wrong)} setting(s) of study_table.csv disagree with "
+                         f"its episode archives ({EPISODE_ARCHIVE}/): " + "; ".join(
+                             sorted(wrong)[:5]) + (" ..." if len(wrong) > 5 else ""))
+
+
+@dataclass
+class _Loaded:
+    tests: list[dict]        # every test setting: the run trees', then the reports'
+    trains: list[dict]
+    episodes: list[dict]
+    collected: list[dict]    # the run trees' test settings
+    from_runs: bool          # some directory is a run tree
+    archives: list[Path]     # the written reports' episode archives
+    replaced: set[str]       # run dirs of the reports' settings the run trees replace
+
+
+def _load(runs_dirs: Sequence[str | os.PathLike], replace: bool = False) -> _Loaded:
+    """The directories' tests, trainings and episodes: run trees are collected (:func:`collect`), written reports read back (their
+    tables and ``episodes/``). A setting both in a written report and a run tree would count
+    its episodes twice: ValueError, unless ``replace``, when the run tree's replaces the
+    report's (its table row and its episodes)."""
     committed = [Path(d) for d in runs_dirs if Path(d).is_dir() and is_committed_report(d)]
     trees = [d for d in runs_dirs if Path(d) not in committed]
     tests, trains = collect(trees) if trees else ([], [])
+    collected = list(tests)
     episodes = []
     for row in tests:
         for raw in _raw_episodes(Path(row["run_dir"]) / "episodes.csv", row["trials"])[1]:
             episodes.append(parse_episode({"run_dir": row["run_dir"], **raw}))
     fresh = {tuple(row[k] for k in SETTING_KEY): row["run_dir"] for row in tests}
     archives: list[Path] = []
+    replaced: set[str] = set()
     for folder in committed:
         table = [_parse_table_row(r) for r in read_table(folder / "study_table.csv")]
-        twice = sorted(f"{fresh[key]} (in {folder})" for key in
-                       (tuple(row[k] for k in SETTING_KEY) for row in table) if key in fresh)
-        if twice:
-            raise ValueError(f"{len(twice)} test setting(s) are both in a run tree and in a "
-                             f"written report (remove them from one): " + "; ".join(twice))
-        tests += table
+        twice = [row for row in table if tuple(row[k] for k in SETTING_KEY) in fresh]
+        if twice and not replace:
+            raise ValueError(
+                f"{len(twice)} test setting(s) are both in a run tree and in a written report "
+                f"(remove them from one, or let the run tree's replace the report's: "
+                f"--replace): " + "; ".join(sorted(
+                    f"{fresh[tuple(row[k] for k in SETTING_KEY)]} (in {folder})"
+                    for row in twice)))
+        gone = {str(row["run_dir"]) for row in twice}
+        if gone:
+            log.info("%d setting(s) of %s replaced by the run trees'", len(gone), folder)
+        replaced |= gone
+        tests += [row for row in table if str(row["run_dir"]) not in gone]
         if (folder / "training_table.csv").is_file():
             trains += read_table(folder / "training_table.csv")
-        episodes += read_episode_archives(folder / EPISODE_ARCHIVE)
+        archived = read_episode_archives(folder / EPISODE_ARCHIVE)
+        if archived:
+            _check_archives(folder, table, archived)
+        episodes += [e for e in archived if e["run_dir"] not in gone]
         archives += sorted((folder / EPISODE_ARCHIVE).glob("*.csv.gz"))
-    return tests, trains, episodes, bool(trees), archives
+    return _Loaded(tests, trains, episodes, collected, bool(trees), archives, replaced)
 
 
 def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
            out_dir: str | os.PathLike | None = None, pdf: bool = False,
            figures: bool = True, cards: Sequence[str | os.PathLike] = (),
            documents: Sequence[str | os.PathLike] = (),
-           training_tables: Sequence[str | os.PathLike] = ()) -> Report:
+           training_tables: Sequence[str | os.PathLike] = (),
+           replace: bool = False) -> Report:
     """Collect every run below ``runs_dirs`` into ``study_table.csv`` and the per-episode
     archives (``episodes/<run>.csv.gz``), check the study's findings against the episodes
     (``findings.md`` / ``findings.json``) and draw the figures.
@@ -268,6 +308,8 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
         training_tables: ``training_table.csv`` files of earlier reports whose training
             runs join the report (test blocks rerun against shipped policies, whose
             training runs are not kept).
+        replace: a setting both in a written report and a run tree is the run tree's (a
+            rerun test block); without it such a setting is refused.
     """
     from socialzoo.metrics import METRIC_NAMES
 
@@ -275,7 +317,9 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
         runs_dirs = [runs_dirs]
     if not runs_dirs:
         raise ValueError("report needs at least one runs directory")
-    tests, trains, episodes, from_runs, read_archives = _load(runs_dirs)
+    loaded = _load(runs_dirs, replace)
+    tests, trains, episodes, from_runs = (loaded.tests, loaded.trains, loaded.episodes,
+                                          loaded.from_runs)
     for path in training_tables:
         if not Path(path).is_file():
             raise FileNotFoundError(f"training table {path} does not exist")
@@ -292,8 +336,8 @@ def report(runs_dirs: str | os.PathLike | Sequence[str | os.PathLike],
     _write_table(table, columns, tests)
     result = Report(table=table, rows=tests)
     if from_runs:
-        write_episode_archives([t for t in tests if Path(t["run_dir"]).is_dir()],
-                               out / EPISODE_ARCHIVE, keep=read_archives)
+        write_episode_archives(loaded.collected, out / EPISODE_ARCHIVE, keep=loaded.archives,
+                               drop=loaded.replaced)
     if tests:
         result.findings = _write_findings(out, episodes or tests,
                                           _findings_source(episodes, tests))

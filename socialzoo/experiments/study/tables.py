@@ -257,18 +257,33 @@ def _raw_episodes(path: Path, trials: int) -> tuple[list[str], list[dict[str, st
         return [], []
 
 
-def write_episode_archives(tests: Sequence[Mapping], out: Path,
-                           keep: Sequence[Path] = ()) -> list[Path]:
+def write_episode_archives(tests: Sequence[Mapping], out: Path, keep: Sequence[Path] = (),
+                           drop: Iterable[str] = ()) -> list[Path]:
     """Write every episode of the settings ``tests`` (rows of :func:`collect`) into
     ``out/<run>.csv.gz`` (one file per trained run or baseline policy; gzip without a
-    timestamp, so the same episodes give the same bytes). Other archives in ``out`` are
-    removed, except those in ``keep`` (a written report's, read back beside new runs).
-    Returns the files written."""
+    timestamp, so the same episodes give the same bytes), after the episodes of the archives
+    ``keep`` (a written report's, read back beside new runs) of the same run, less those of
+    the settings (run dirs) in ``drop``. Other archives in ``out`` are removed, except
+    those in ``keep``. Returns the files written."""
     import gzip
 
     from socialzoo.utils.io import atomic_write_bytes
 
+    dropped = set(drop)
     groups: dict[str, tuple[list[str], list[dict[str, str]]]] = {}
+    names = {run_name(str(t["checkpoint"])) or str(t["policy"]) for t in tests}
+    kept_archives = [Path(k) for k in keep]
+    for path in kept_archives:
+        name = path.name[:-len(".csv.gz")]
+        if name not in names and path.parent.resolve() == out.resolve() and not (
+                dropped and _has_run_dirs(path, dropped)):
+            continue  # unchanged in place
+        with gzip.open(path, "rt", newline="") as handle:
+            reader = csv.DictReader(handle)
+            rows = [r for r in reader if r["run_dir"] not in dropped]
+            have, kept = groups.setdefault(name, (["run_dir"], []))
+            have += [c for c in (reader.fieldnames or []) if c not in have]
+            kept += rows
     for test in tests:
         columns, rows = _raw_episodes(Path(test["run_dir"]) / "episodes.csv",
                                       int(test["trials"]))
@@ -278,6 +293,8 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path,
         kept += [{"run_dir": str(test["run_dir"]), **r} for r in rows]
     written = []
     for name, (columns, rows) in sorted(groups.items()):
+        if not rows:
+            continue
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, fieldnames=columns, restval="", lineterminator="\n")
         writer.writeheader()
@@ -288,11 +305,20 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path,
         path = out / f"{name}.csv.gz"
         atomic_write_bytes(path, packed.getvalue())
         written.append(path)
-    spared = {Path(k).resolve() for k in keep}
+    emptied = {out / f"{name}.csv.gz" for name, (_, rows) in groups.items() if not rows}
+    spared = {k.resolve() for k in kept_archives if out / k.name not in emptied}
     for stale in sorted(out.glob("*.csv.gz")) if out.is_dir() else []:
         if stale not in written and stale.resolve() not in spared:
             stale.unlink()
     return written
+
+
+def _has_run_dirs(path: Path, run_dirs: set[str]) -> bool:
+    """Whether the archive ``path`` holds an episode of one of ``run_dirs``."""
+    import gzip
+
+    with gzip.open(path, "rt", newline="") as handle:
+        return any(r["run_dir"] in run_dirs for r in csv.DictReader(handle))
 
 
 def read_episode_archives(folder: str | os.PathLike) -> list[dict[str, Any]]:
