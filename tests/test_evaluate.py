@@ -120,3 +120,23 @@ def test_density_curves_run_in_increasing_crowd_size():
     np.testing.assert_allclose(line.get_ydata(), [0.9, 0.8, 0.7, 0.6, 0.5])
     plt.close(fig)
     assert list(_group([{"k": "pt"}, {"k": "cc"}, {"k": 3}], "k")) == [(3,), ("cc",), ("pt",)]
+
+
+def test_figure_bands_of_rates_stay_inside_zero_and_one():
+    """A rate's band is its Wilson interval: 9 successes of 10 give [0.596, 0.982]
+    (Wilson's formula by hand), where mean ± t half-width would reach 1.126; other metrics
+    keep the t interval."""
+    import numpy as np
+
+    from socialzoo.experiments.plots import mean_band
+
+    mean, low, high = mean_band(np.array([1.0] * 9 + [0.0]), "success")
+    z = 1.959963984540054
+    centre, half = (0.9 + z * z / 20) / (1 + z * z / 10), \
+        z * np.sqrt(0.9 * 0.1 / 10 + z * z / 400) / (1 + z * z / 10)
+    assert mean == pytest.approx(0.9)
+    assert (low, high) == pytest.approx((centre - half, centre + half))
+    assert 0.59 < low < 0.60 and 0.98 < high < 0.99
+    mean, low, high = mean_band(np.array([1.0] * 9 + [0.0]), "time_to_goal")
+    assert high == pytest.approx(0.9 + 2.262157 * np.sqrt(0.1 / 10), rel=1e-5) and high > 1
+    assert all(np.isnan(mean_band(np.array([]), "success")))

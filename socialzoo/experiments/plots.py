@@ -65,11 +65,25 @@ def metric_values(rows: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
     return values[np.isfinite(values)]
 
 
-def _mean_ci(values: np.ndarray) -> tuple[float, float]:
+#: Per-episode 0/1 outcomes: their bands are Wilson intervals, which stay inside [0, 1].
+RATE_METRICS = ("success", "collision", "timeout")
+
+
+def mean_band(values: np.ndarray, metric: str) -> tuple[float, float, float]:
+    """(mean, low, high) of a metric's per-episode ``values``: a Wilson 95 % interval for
+    the rates, a Student-t 95 % interval otherwise; NaNs for no values."""
     if values.size == 0:
-        return np.nan, np.nan
+        return np.nan, np.nan, np.nan
+    if metric in RATE_METRICS:
+        from scipy.stats import binomtest
+
+        n = int(values.size)
+        k = min(n, max(0, round(float(values.sum()))))
+        ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
+        return float(values.mean()), float(ci.low), float(ci.high)
     stats = summarize(values)
-    return stats["mean"], stats["ci95"]
+    half = stats["ci95"]
+    return stats["mean"], stats["mean"] - half, stats["mean"] + half
 
 
 def _save(fig, out_dir: Path, name: str) -> list[Path]:
@@ -102,9 +116,10 @@ def _curve_grid(rows: Sequence[dict[str, Any]], x_key: str, x_label: str, title:
         for (policy,), policy_rows in _group(rows, "policy").items():
             by_x = _group(policy_rows, x_key)
             xs = np.array([k[0] for k in by_x], dtype=float)
-            stats = np.array([_mean_ci(metric_values(v, metric)) for v in by_x.values()])
+            stats = np.array([mean_band(metric_values(v, metric), metric)
+                              for v in by_x.values()])
             ax.plot(xs, stats[:, 0], marker="o", label=policy)
-            ax.fill_between(xs, stats[:, 0] - stats[:, 1], stats[:, 0] + stats[:, 1], alpha=0.2)
+            ax.fill_between(xs, stats[:, 1], stats[:, 2], alpha=0.2)
         ax.set_xlabel(x_label)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

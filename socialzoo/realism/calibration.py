@@ -155,7 +155,7 @@ def calibrate(model: str, scenes: Mapping[str, list[Recording | Windows]], budge
         (evaluated params and objective, in order), "seconds" and "cpu_seconds" (wall and
         process CPU time).
     """
-    from scipy.optimize import minimize  # optional dependency: socialzoo[realism]
+    from scipy.optimize import minimize
 
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; known: {sorted(MODELS)}")

@@ -202,7 +202,7 @@ class _Figures:
         import matplotlib.pyplot as plt
         import numpy as np
 
-        from socialzoo.experiments.plots import FIGURE_METRICS, _group, _mean_ci, metric_values
+        from socialzoo.experiments.plots import FIGURE_METRICS, _group, mean_band, metric_values
 
         models = [m for m in ("orca", "sfm", "hsfm") if any(r["human_model"] == m
                                                             for r in rows)]
@@ -218,11 +218,10 @@ class _Figures:
                 for (label,), group in _group(sub, "policy").items():
                     by_n = _group(group, "n_humans")
                     xs = np.array([k[0] for k in by_n], dtype=float)
-                    stats = np.array([_mean_ci(metric_values(v, metric))
+                    stats = np.array([mean_band(metric_values(v, metric), metric)
                                       for v in by_n.values()])
                     ax.plot(xs, stats[:, 0], marker="o", label=label)
-                    ax.fill_between(xs, stats[:, 0] - stats[:, 1], stats[:, 0] + stats[:, 1],
-                                    alpha=0.2)
+                    ax.fill_between(xs, stats[:, 1], stats[:, 2], alpha=0.2)
                 ax.set_title(f"{_label(model)} humans")
                 ax.set_xlabel("number of humans")
                 ax.set_ylabel(FIGURE_METRICS.get(metric, metric))
