@@ -530,3 +530,36 @@ def test_a_report_says_when_its_value_policies_were_tested_on_different_look_ahe
         in look_ahead
     assert look_ahead.endswith("not recorded in 1 settings (cadrl_hs_sfm_n1_s0).")
     assert _protocol_lines([_setting_row("bp"), _setting_row("lstm_rl", "lstm_rl_x")]) == []
+
+
+def _episode(policy, trial, outcome="success", steps=80, **metrics):
+    from socialzoo.metrics import METRIC_NAMES
+
+    return {"run_dir": f"results/{policy}/cc", "policy": policy, "trial": trial,
+            "outcome": outcome, "steps": steps,
+            **{name: metrics.get(name, 1.0) for name in METRIC_NAMES}}
+
+
+def test_compare_counts_changed_outcomes_and_the_largest_metric_difference(tmp_path):
+    from socialzoo.experiments.study.compare import compare_episodes, compare_reports
+
+    old = [_episode("bp", 0), _episode("bp", 1, time_to_goal=20.0),
+           _episode("sarl", 0), _episode("sarl", 1), _episode("sarl", 2)]
+    new = [_episode("bp", 0), _episode("bp", 1, time_to_goal=20.0 + 3e-12),
+           _episode("sarl", 0, outcome="timeout"), _episode("sarl", 1, steps=81),
+           _episode("sarl", 3)]
+    rows = {r["policy"]: r for r in compare_episodes(old, new)}
+    assert rows["bp"] == {"policy": "bp", "matched": 2, "only_old": 0, "only_new": 0,
+                          "outcome_differs": 0,
+                          "max_metric_difference": pytest.approx(3e-12, rel=1e-3)}
+    assert (rows["sarl"]["matched"], rows["sarl"]["outcome_differs"], rows["sarl"]["only_old"],
+            rows["sarl"]["only_new"]) == (2, 2, 1, 1)
+    nan = float("nan")  # undefined in both (a time to goal of a failure) is equal; in one, not
+    assert compare_episodes([_episode("bp", 0, time_to_goal=nan)],
+                            [_episode("bp", 0, time_to_goal=nan)])[0][
+        "max_metric_difference"] == 0.0
+    assert compare_episodes([_episode("bp", 0, time_to_goal=nan)], [_episode("bp", 0)])[0][
+        "max_metric_difference"] == float("inf")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="no episode archives"):
+        compare_reports(tmp_path / "empty", tmp_path / "empty")

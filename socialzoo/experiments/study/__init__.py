@@ -37,6 +37,7 @@ The configs' ``${sz.scaled:N,${scale}}`` (the ``scale`` knob) and ``${sz.jobs:K}
 """
 
 from socialzoo.experiments.study.cli import main
+from socialzoo.experiments.study.compare import compare_episodes, compare_reports
 from socialzoo.experiments.study.figures import BASELINES, LABELS, cross_model_ratios
 from socialzoo.experiments.study.hydra_configs import (
     CONF_DIR,
@@ -86,7 +87,8 @@ from socialzoo.experiments.study.tables import (
 __all__ = [
     "BASELINES", "CONF_DIR", "EPISODE_ARCHIVE", "EXPERIMENT_DIR", "LABELS", "ROOT",
     "TABLE_COLUMNS", "TEST_INDEX", "TRAINING_COLUMNS", "Job", "Report", "SpawnableJobs",
-    "blocks", "collect", "cover", "cross_model_ratios", "expand", "experiment_names",
+    "blocks", "collect", "compare_episodes", "compare_reports", "cover", "cross_model_ratios",
+    "expand", "experiment_names",
     "generated_blocks", "is_committed_report", "job_configs", "job_state", "job_state_detail",
     "main", "parse_episode", "plan", "primary_config", "read_episode_archives", "read_table",
     "replace_block", "report", "run", "run_dir_of", "run_name", "run_summary", "script",

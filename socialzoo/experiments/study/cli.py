@@ -9,6 +9,7 @@ import sys
 from collections import defaultdict
 from collections.abc import Sequence
 
+from socialzoo.experiments.study.compare import compare_reports, comparison_text
 from socialzoo.experiments.study.hydra_configs import experiment_names
 from socialzoo.experiments.study.plan import plan
 from socialzoo.experiments.study.report import report
@@ -45,6 +46,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_run.add_argument("--dry-run", action="store_true", help="print the commands only")
     p_run.add_argument("--keep-going", action="store_true",
                        help="run the other multiruns when one fails")
+    p_compare = sub.add_parser("compare", help="two written reports' episodes side by side "
+                                               "(does a rerun give the same episodes?)")
+    p_compare.add_argument("old", help="a written report (study_table.csv and episodes/)")
+    p_compare.add_argument("new", help="the report to compare it with")
     p_report = sub.add_parser("report", help="tables and figures from the runs")
     p_report.add_argument("runs_dirs", nargs="+", help="directories with evaluate/train runs")
     p_report.add_argument("--out", default=None, help="output dir (default FIRST_DIR/report)")
@@ -67,7 +72,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_ship.add_argument("runs", nargs="+", help="train run directories (or folders of them)")
     p_ship.add_argument("--out", required=True, help="destination, one sub-folder per run")
     args, extra = parser.parse_known_args(argv)
-    if extra and (args.command in ("report", "ship") or any(e.startswith("-") for e in extra)):
+    if extra and (args.command in ("report", "ship", "compare")
+                  or any(e.startswith("-") for e in extra)):
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
     if extra:  # overrides after an option: `run --dry-run EXP a=1 --keep-going b=2`
         args.overrides = [*args.overrides, *extra]
@@ -95,6 +101,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(" ".join(cmd))
             elif not cmds:
                 print("nothing to run: every job is complete")
+        elif args.command == "compare":
+            print(comparison_text(compare_reports(args.old, args.new)), end="")
         elif args.command == "ship":
             for path in ship_runs(args.runs, args.out):
                 print(path)

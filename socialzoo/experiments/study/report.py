@@ -240,10 +240,11 @@ class _Loaded:
 
 
 def _load(runs_dirs: Sequence[str | os.PathLike], replace: bool = False) -> _Loaded:
-    """The directories' tests, trainings and episodes: run trees are collected (:func:`collect`), written reports read back (their
-    tables and ``episodes/``). A setting both in a written report and a run tree would count
-    its episodes twice: ValueError, unless ``replace``, when the run tree's replaces the
-    report's (its table row and its episodes)."""
+    """The directories' tests, trainings and episodes: run trees are collected
+    (:func:`collect`), written reports read back (their tables and ``episodes/``). A
+    setting both in a written report and a run tree would count its episodes twice:
+    ValueError, unless ``replace``, when the run tree's replaces the report's (its table row
+    and its episodes)."""
     committed = [Path(d) for d in runs_dirs if Path(d).is_dir() and is_committed_report(d)]
     trees = [d for d in runs_dirs if Path(d) not in committed]
     tests, trains = collect(trees) if trees else ([], [])
