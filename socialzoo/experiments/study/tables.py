@@ -275,9 +275,10 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path, keep: Sequence[P
     kept_archives = [Path(k) for k in keep]
     for path in kept_archives:
         name = path.name[:-len(".csv.gz")]
-        if name not in names and path.parent.resolve() == out.resolve() and not (
-                dropped and _has_run_dirs(path, dropped)):
-            continue  # unchanged in place
+        if name not in names and path.parent.resolve() == out.resolve():
+            # unchanged in place: a dropped setting's replacement has the same checkpoint,
+            # so the same run name, which is in ``names``
+            continue
         with gzip.open(path, "rt", newline="") as handle:
             reader = csv.DictReader(handle)
             rows = [r for r in reader if r["run_dir"] not in dropped]
@@ -311,14 +312,6 @@ def write_episode_archives(tests: Sequence[Mapping], out: Path, keep: Sequence[P
         if stale not in written and stale.resolve() not in spared:
             stale.unlink()
     return written
-
-
-def _has_run_dirs(path: Path, run_dirs: set[str]) -> bool:
-    """Whether the archive ``path`` holds an episode of one of ``run_dirs``."""
-    import gzip
-
-    with gzip.open(path, "rt", newline="") as handle:
-        return any(r["run_dir"] in run_dirs for r in csv.DictReader(handle))
 
 
 def read_episode_archives(folder: str | os.PathLike) -> list[dict[str, Any]]:
