@@ -169,6 +169,34 @@ def test_finding_1_failures_are_timeouts_for_every_policy():
                                                   "sarl": True}
 
 
+def test_matched_keeps_the_cells_every_group_has():
+    rows = [{"policy": p, "train_scenario": ts, "n_humans": 5}
+            for p, ts in (("sarl", "hs"), ("sarl", "cc"), ("cadrl", "hs"), ("lstm_rl", "hs"),
+                          ("lstm_rl", "cc"))]
+    kept = fd.matched(rows, "policy", ("train_scenario", "n_humans"))
+    assert [(r["policy"], r["train_scenario"]) for r in kept] == [
+        ("sarl", "hs"), ("cadrl", "hs"), ("lstm_rl", "hs")]  # CADRL has no CC run
+    assert fd.matched(rows[:2] + rows[3:], "policy", ("train_scenario",)) == rows[:2] + rows[3:]
+    assert fd.matched([], "policy", ("train_scenario",)) == []
+
+
+def test_finding_1_reads_only_the_training_settings_every_policy_has():
+    """A training run that only one policy has yet (the study in progress) cannot tip F1."""
+    complete = [r for r in world(f1_good) if r["train_scenario"] == "hs"]
+    extra = [setting("lstm_rl", sc, hm, n, train_scenario="cc", train_human_model="orca",
+                     time_to_goal=5.0, average_acceleration=0.01, average_jerk=0.1,
+                     min_distance=2.0, discounted_return=0.9)  # LSTM-RL-CC-ORCA, unmatched
+             for sc, hm, n in itertools.product(("cc", "pt"), fd.MODELS, (5, 25))]
+    alone, with_extra = verdict(complete, 1), verdict(complete + extra, 1)
+    assert alone.verdict == with_extra.verdict == "reproduced"
+    assert with_extra.numbers == alone.numbers
+    assert with_extra.population.endswith(
+        "matched, every group on the same settings, trained in HS-HSFM, HS-ORCA, HS-SFM")
+    # policies without a cell in common are not compared at all
+    assert verdict(extra + [r for r in complete if r["policy"] == "sarl"], 1).verdict \
+        == "no data"  # no cell in common
+
+
 def baselines(value):
     rows = []
     for b, sc, hm, n in itertools.product(fd.BASELINES, ("cc", "pt"), fd.MODELS, (5, 25)):
@@ -206,6 +234,24 @@ def test_finding_3_training_scenario():
     assert verdict(world(good, policies=("sarl",)), 3).verdict == "reproduced"
     f = verdict(world(bad, policies=("sarl",)), 3)
     assert f.verdict == "not" and holds(f) == [False] * 7
+
+
+def test_finding_3_needs_a_training_model_every_scenario_has():
+    def good(s):
+        if s["train_scenario"] == "hs":
+            return dict(time_to_goal=18.0, average_acceleration=0.3, average_jerk=2.0,
+                        space_compliance=0.9, discounted_return=0.2)
+        return dict(success=0.9, spl=0.6) if s["train_scenario"] == "pt" else {}
+
+    rows = world(good, policies=("sarl",))
+    # CC trained with HSFM humans only, PT with SFM only: no model in common, no verdict
+    apart = [r for r in rows if (r["train_scenario"], r["train_human_model"]) not in
+             {("cc", "orca"), ("cc", "sfm"), ("pt", "orca"), ("pt", "hsfm")}]
+    assert verdict(apart, 3).verdict == "no data"
+    shared = [r for r in rows if r["train_scenario"] == "hs" or r["train_human_model"] == "hsfm"]
+    f = verdict(shared, 3)
+    assert f.verdict == "reproduced" and f.population.endswith("trained in CC-HSFM, HS-HSFM, PT-HSFM")
+    assert f.numbers["success"]["hs"]["n"] == 6 * 2 * TRIALS  # HS-HSFM alone, not all three
 
 
 GOOD_BY_MODEL = {

@@ -51,6 +51,13 @@ training settings (CC, PT, HS × ORCA, SFM, HSFM), tested in the 6 test settings
 ORCA, SFM, HSFM) at every crowd size, robot visible, no noise. *SARL-HS* is SARL trained in
 HS (three training models) on the main matrix.
 
+Matched comparisons: a claim that compares groups (policies in F1; training scenarios in
+F3, F9, F10; training models beside F4–F6) reads only the cells, the training and test
+settings, that every compared group has (:func:`matched`). On the complete study this is
+the whole population; while the study is in progress, a run that only some groups have yet
+would otherwise weigh on one side alone (e.g. a CC-trained LSTM-RL against an HS-only
+CADRL). Each population line names the training settings it rests on.
+
 The findings themselves are listed in :mod:`socialzoo.experiments.findings.checks`.
 """
 
@@ -81,6 +88,7 @@ from socialzoo.experiments.findings.pooling import (
     by,
     density_change,
     main_matrix,
+    matched,
     pooled,
     sarl_hs,
 )
@@ -88,6 +96,6 @@ from socialzoo.experiments.findings.pooling import (
 __all__ = ["BASELINES", "CHECKS", "HIGHER_IS_BETTER", "MODELS", "RATES", "TRAINED",
            "TRAIN_SCENARIOS", "UNIT_METRICS", "UNSEEN", "VERDICTS", "Finding", "Part", "Row",
            "Stat", "by", "check_findings", "density_change", "findings_markdown",
-           "main_matrix", "not_worse", "pooled", "rank_part", "reading", "sarl_hs",
+           "main_matrix", "matched", "not_worse", "pooled", "rank_part", "reading", "sarl_hs",
            "tolerance"]
 

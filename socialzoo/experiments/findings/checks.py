@@ -120,6 +120,7 @@ from socialzoo.experiments.findings.parts import (
 )
 from socialzoo.experiments.findings.pooling import (
     BASELINES,
+    CELL,
     COLLISION_SHARE,
     HIGHER_IS_BETTER,
     MODELS,
@@ -145,18 +146,21 @@ from socialzoo.experiments.findings.pooling import (
     by,
     density_change,
     main_matrix,
+    matched,
     pooled,
     sarl_hs,
+    training_settings,
 )
 
 
 def finding_1(rows: Sequence[Row]) -> Finding:
     claim = ("SARL is the best policy (success, density, time to goal, SPL, acceleration, "
              "jerk, minimum distance, return); every policy's failures are timeouts")
-    main = main_matrix(rows)
+    main = matched(main_matrix(rows), "policy", CELL)
     policies = {_key(r, "policy") for r in main}
     if "sarl" not in policies or len(policies) < 2:
-        return _no_data(1, claim, "main-matrix settings of SARL and another trained policy")
+        return _no_data(1, claim, "main-matrix settings that SARL and another trained "
+                                  "policy share")
     stat = {m: by(main, "policy", m) for m in
             ("success", "collision", "timeout", "time_to_goal", "space_compliance",
              "average_acceleration", "average_jerk", "min_distance", "discounted_return")}
@@ -205,15 +209,20 @@ def finding_1(rows: Sequence[Row]) -> Finding:
     numbers = _numbers(**stat)
     numbers.update(success_drop=drop, spl_drop=spl_change, failures_are_timeouts=timeouts)
     return _finding(1, claim, _population(main, "main matrix (trained policies, 9 training x "
-                                                "6 test settings)"), parts, numbers)
+                                                "6 test settings)", matched_on=True),
+                    parts, numbers)
 
 
-def _population(rows: Sequence[Row], what: str) -> str:
+def _population(rows: Sequence[Row], what: str, matched_on: bool = False) -> str:
     settings = {tuple(_key(r, k) for k in ("policy", "train_scenario", "train_human_model",
                                             "scenario", "human_model", "n_humans", "noise"))
                 for r in rows}
     episodes = pooled(rows, "success").n
-    return f"{what}: {len(settings)} settings, {episodes} episodes"
+    text = f"{what}: {len(settings)} settings, {episodes} episodes"
+    if matched_on:
+        text += ("; matched, every group on the same settings, trained in "
+                 f"{training_settings(rows)}")
+    return text
 
 
 def finding_2(rows: Sequence[Row]) -> Finding:
@@ -259,9 +268,11 @@ def finding_2(rows: Sequence[Row]) -> Finding:
 def finding_3(rows: Sequence[Row]) -> Finding:
     claim = ("training in HS gives SARL the best time to goal, acceleration, jerk, space "
              "compliance and return; HS and CC reach 100 % success; PT has the lowest SPL")
-    sarl = _select(main_matrix(rows), policy=_in("sarl"))
+    sarl = matched(_select(main_matrix(rows), policy=_in("sarl")), "train_scenario",
+                   [k for k in CELL if k != "train_scenario"])
     if {_key(r, "train_scenario") for r in sarl} != set(TRAIN_SCENARIOS):
-        return _no_data(3, claim, "main-matrix SARL settings of all three training scenarios")
+        return _no_data(3, claim, "main-matrix SARL settings of all three training scenarios "
+                                  "with a training model in common")
     metrics = ("success", "time_to_goal", "spl", "average_acceleration", "average_jerk",
                "space_compliance", "discounted_return")
     stat = {m: by(sarl, "train_scenario", m) for m in metrics}
@@ -284,7 +295,8 @@ def finding_3(rows: Sequence[Row]) -> Finding:
              rank_part("HS has the highest return", stat["discounted_return"],
                        "discounted_return", "hs")]
     return _finding(3, claim, _population(sarl, "SARL on the main matrix, by training "
-                                                "scenario"), parts, _numbers(**stat))
+                                                "scenario", matched_on=True),
+                    parts, _numbers(**stat))
 
 
 def _training_model_finding(rows: Sequence[Row], number: int, claim: str,
@@ -313,11 +325,13 @@ def _training_model_finding(rows: Sequence[Row], number: int, claim: str,
     if {_key(r, "train_human_model") for r in population} != set(MODELS):
         return _no_data(number, claim, "SARL-HS settings of all three training models")
     parts, numbers = parts_of(population)
-    everyone = main_matrix(rows)
+    everyone = matched(main_matrix(rows), "train_human_model",
+                       ["policy"] + [k for k in CELL if k != "train_human_model"])
     wide_parts, wide_numbers = parts_of(everyone)
     numbers["all_trained_policies"] = wide_numbers
     held = sum(p.holds is True for p in wide_parts)
-    beside = (f"all trained policies of the main matrix ({_population(everyone, 'all')}): "
+    beside = (f"all trained policies of the main matrix "
+              f"({_population(everyone, 'all', matched_on=True)}): "
               f"{_verdict(wide_parts)}, {held} of {len(wide_parts)} parts hold; "
               + "; ".join(f"{p.text}: {_mark(p.holds)} ({p.detail})" for p in wide_parts))
     return _finding(number, claim, _population(population, "SARL-HS on the main matrix, by "
@@ -438,7 +452,8 @@ def finding_9(rows: Sequence[Row]) -> Finding:
              "PT-on-CC is more social (space compliance, minimum distance, acceleration, jerk)")
     sarl = _select(main_matrix(rows), policy=_in("sarl"))
     label = lambda r: f"{_key(r, 'train_scenario')}-on-{_key(r, 'scenario')}"  # noqa: E731
-    cross = [r for r in sarl if label(r) in ("cc-on-pt", "pt-on-cc")]
+    cross = matched([r for r in sarl if label(r) in ("cc-on-pt", "pt-on-cc")], label,
+                    ("train_human_model", "human_model", "n_humans"))
     if {label(r) for r in cross} != {"cc-on-pt", "pt-on-cc"}:
         return _no_data(9, claim, "SARL trained in CC tested in PT and trained in PT tested "
                                   "in CC")
@@ -451,18 +466,20 @@ def finding_9(rows: Sequence[Row]) -> Finding:
             ("PT-on-CC has the lower jerk", "average_jerk", "pt-on-cc")]
     stats = {m: by(cross, label, m) for _, m, _ in spec}
     parts = [rank_part(text, stats[m], m, who) for text, m, who in spec]
-    return _finding(9, claim, _population(cross, "SARL, CC-on-PT and PT-on-CC"), parts,
+    return _finding(9, claim, _population(cross, "SARL, CC-on-PT and PT-on-CC",
+                                          matched_on=True), parts,
                     _numbers(**stats))
 
 
 def finding_10(rows: Sequence[Row]) -> Finding:
     claim = ("unseen scenarios (PeT, RC, CN): HS-trained SARL navigates best, PT-trained is "
              "least suitable, CC/PT-trained succeed less than in CC/PT")
-    unseen = _select(_noiseless(rows), policy=_in("sarl"), scenario=_in(*UNSEEN),
-                     human_model=_in("hsfm"), train_scenario=_in(*TRAIN_SCENARIOS))
+    unseen = matched(_select(_noiseless(rows), policy=_in("sarl"), scenario=_in(*UNSEEN),
+                             human_model=_in("hsfm"), train_scenario=_in(*TRAIN_SCENARIOS)),
+                     "train_scenario", [k for k in CELL if k != "train_scenario"])
     if {_key(r, "train_scenario") for r in unseen} != set(TRAIN_SCENARIOS):
         return _no_data(10, claim, "unseen-scenario tests of SARL of all three training "
-                                   "scenarios")
+                                   "scenarios with a training model in common")
     spec = [("HS-trained succeed most", "success", "hs", True),
             ("HS-trained are fastest", "average_speed", "hs", True),
             ("HS-trained have the highest SPL", "spl", "hs", True),
@@ -470,14 +487,17 @@ def finding_10(rows: Sequence[Row]) -> Finding:
             ("PT-trained succeed least", "success", "pt", False)]
     stats = {m: by(unseen, "train_scenario", m) for _, m, _, _ in spec}
     parts = [rank_part(text, stats[m], m, who, best) for text, m, who, best in spec]
-    main = by(_select(main_matrix(rows), policy=_in("sarl")), "train_scenario", "success")
+    trained_as = {(_key(r, "train_scenario"), _key(r, "train_human_model")) for r in unseen}
+    main = by([r for r in _select(main_matrix(rows), policy=_in("sarl"))
+               if (_key(r, "train_scenario"), _key(r, "train_human_model")) in trained_as],
+              "train_scenario", "success")
     lower = [_at_most(stats["success"][k].mean, main[k].mean)
              for k in ("cc", "pt") if k in main and main[k].n]
     parts.append(Part("CC- and PT-trained succeed less in the unseen scenarios than on the "
                       "main matrix", all(lower) if len(lower) == 2 else None,
                       f"main matrix {_groups_text('success', main)}"))
     return _finding(10, claim, _population(unseen, "SARL in PeT, RC and CN, HSFM humans, by "
-                                                   "training scenario"),
+                                                   "training scenario", matched_on=True),
                     parts, _numbers(**stats, success_main_matrix=main))
 
 

@@ -184,6 +184,32 @@ def sarl_hs(rows: Sequence[Row]) -> list[Row]:
     return _select(main_matrix(rows), policy=_in("sarl"), train_scenario=_in("hs"))
 
 
+#: A main-matrix cell: the training setting and the test setting.
+CELL = ("train_scenario", "train_human_model", "scenario", "human_model", "n_humans")
+
+
+def matched(rows: Sequence[Row], group: str | Callable[[Row], str],
+            within: Sequence[str]) -> list[Row]:
+    """The rows of the cells (the values of the ``within`` columns) that every group present
+    has, so that groups are compared on the same settings: a training run only some groups
+    have yet (a study in progress) cannot tip the comparison. A complete design is kept
+    whole."""
+    label = group if callable(group) else (lambda r: _key(r, group))
+    groups: dict[tuple[str, ...], set[str]] = defaultdict(set)
+    for row in rows:
+        groups[tuple(_key(row, k) for k in within)].add(label(row))
+    present = set().union(*groups.values()) if groups else set()
+    keep = {cell for cell, have in groups.items() if have == present}
+    return [r for r in rows if tuple(_key(r, k) for k in within) in keep]
+
+
+def training_settings(rows: Iterable[Row]) -> str:
+    """The training settings of ``rows`` as labels ("HS-HSFM, HS-ORCA")."""
+    settings = {(_key(r, "train_scenario"), _key(r, "train_human_model")) for r in rows}
+    return ", ".join(f"{LABELS.get(s, s.upper())}-{LABELS.get(m, m.upper())}"
+                     for s, m in sorted(settings) if s)
+
+
 def density_change(rows: Sequence[Row], key: str | Callable[[Row], str],
                    metric: str = "success") -> dict[str, float]:
     """Pooled ``metric`` at the smallest crowd minus at the largest, per group."""
