@@ -250,7 +250,8 @@ def test_finding_3_needs_a_training_model_every_scenario_has():
     assert verdict(apart, 3).verdict == "no data"
     shared = [r for r in rows if r["train_scenario"] == "hs" or r["train_human_model"] == "hsfm"]
     f = verdict(shared, 3)
-    assert f.verdict == "reproduced" and f.population.endswith("trained in CC-HSFM, HS-HSFM, PT-HSFM")
+    assert f.verdict == "reproduced"
+    assert f.population.endswith("trained in CC-HSFM, HS-HSFM, PT-HSFM")
     assert f.numbers["success"]["hs"]["n"] == 6 * 2 * TRIALS  # HS-HSFM alone, not all three
 
 
