@@ -57,3 +57,49 @@ def test_atomic_write_leaves_the_old_file_when_writing_fails(tmp_path):
     with pytest.raises(AttributeError):
         atomic_write_text(path, None)  # type: ignore[arg-type]
     assert path.read_text() == "old" and list(tmp_path.iterdir()) == [path]
+
+
+# -- timing.json: the wall time of a resumable run ------------------------------------------
+
+
+def test_run_timing_keeps_earlier_segments_unless_fresh(tmp_path):
+    from socialzoo.utils.timing import RunTiming, read_timing
+
+    assert read_timing(tmp_path) == {}  # no record
+    first = RunTiming(tmp_path, fresh=True)
+    first.advance(2)
+    first.advance(3)
+    once = read_timing(tmp_path)
+    assert (once["units"], once["segments"]) == (5, 1) and once["wall_s"] >= 0
+    second = RunTiming(tmp_path, fresh=False)  # a resumed process adds its segment
+    second.advance(4)
+    twice = read_timing(tmp_path)
+    assert (twice["units"], twice["segments"]) == (9, 2)
+    assert twice["started_utc"] == once["started_utc"] <= twice["finished_utc"]
+    RunTiming(tmp_path, fresh=True).advance(1)  # a run started over forgets the old record
+    assert (read_timing(tmp_path)["units"], read_timing(tmp_path)["segments"]) == (1, 1)
+    with pytest.raises(ValueError, match="got -1"):
+        second.advance(-1)
+    (tmp_path / "timing.json").write_text("{not json")
+    assert read_timing(tmp_path) == {}
+
+
+def test_evaluate_times_each_process_that_ran_trials(tmp_path):
+    from socialzoo.experiments.evaluation import EvalSetting, evaluate
+    from socialzoo.utils.run_dirs import code_version
+    from socialzoo.utils.timing import read_timing
+
+    env = {"scenario": "cc", "human_model": "sfm", "n_humans": 2, "time_limit": 6.0}
+
+    def run(trials, commit, **kw):
+        evaluate(EvalSetting("bp", env, trials=trials), tmp_path, progress=False,
+                 config={"study_commit": commit}, **kw)
+        return read_timing(tmp_path), (tmp_path / "config.yaml").read_text()
+
+    timing, config = run(2, "aaaaaaa", chunk=1)
+    assert timing["units"] == 2 and timing["code_versions"] == [code_version()]
+    # a finished setting checked again from another commit: no segment, its config kept
+    timing, config = run(2, "bbbbbbb")
+    assert timing["segments"] == 1 and "aaaaaaa" in config
+    timing, config = run(3, "ccccccc")  # one more trial: a segment, and its config
+    assert (timing["units"], timing["segments"]) == (3, 2) and "ccccccc" in config

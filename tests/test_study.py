@@ -308,6 +308,9 @@ def test_train_evaluate_report_end_to_end(tmp_path, monkeypatch):
     assert {r["look_ahead"] for r in table if r["policy"] != "sarl"} == {""}
     assert all(json.loads((Path(r["run_dir"]) / "summary.json").read_text())["setting"]
                ["look_ahead"] == "model" for r in sarl)
+    # each setting's measured time: every episode timed, in one segment of this test
+    assert all(float(r["wall_s"]) > 0 and r["timed_episodes"] == r["episodes"]
+               and r["started_utc"] <= r["finished_utc"] for r in table)
     for row in table:  # each setting's mean is its episodes' mean, by the study's rule
         with (Path(row["run_dir"]) / "episodes.csv").open(newline="") as handle:
             episodes = list(csv.DictReader(handle))

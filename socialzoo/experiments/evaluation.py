@@ -16,6 +16,8 @@ the directory's identity record (:mod:`socialzoo.utils.run_dirs`: every env fiel
 policy and its parameters, the checkpoint's content hash, the seed offset) matches the
 requested setting; otherwise it refuses, naming each differing field. ``summary.json``
 is written after the rows it summarises and states their count and the setting's hash.
+``timing.json`` (:mod:`socialzoo.utils.timing`) records the wall time each process spent on
+the trials, kept apart from the results.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from socialzoo.utils.run_dirs import (
     run_lock,
     summary_stamp,
 )
+from socialzoo.utils.timing import RunTiming
 
 SETTING_COLUMNS = ("policy", "checkpoint", "train_scenario", "train_human_model", "scenario",
                    "human_model", "n_humans", "noise", "robot_visible")
@@ -433,17 +436,20 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
              legacy=lambda: _legacy_problems(setting, run_dir, config),
              fresh_hint=f"Evaluate into another directory (hydra.run.dir=...) or delete "
                         f"{run_dir} to start fresh")
-    if config is not None:
-        from omegaconf import OmegaConf
-
-        atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(
-            dict(config))))
     path = run_dir / "episodes.csv"
     rows = [r for r in read_episodes(path) if r["trial"] < setting.trials]
     done = {r["trial"] for r in rows}
     todo = [k for k in range(setting.trials) if k not in done]
+    if config is not None and (todo or not (run_dir / "config.yaml").exists()):
+        # the config of the process that runs trials: a finished setting checked again
+        # (a sweep restarted from another commit) keeps the record of what ran it
+        from omegaconf import OmegaConf
+
+        atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(
+            dict(config))))
     if todo and (run_dir / "summary.json").exists():  # it would describe fewer trials
         (run_dir / "summary.json").unlink()
+    timing = RunTiming(run_dir, fresh=not done) if todo else None
     episode_dir = str(run_dir / "episodes") if save_episodes > 0 else None
     tasks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
     bar = None
@@ -465,6 +471,8 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
         for new_rows in results:
             rows.extend(new_rows)
             write_episodes(path, rows)
+            if timing is not None:
+                timing.advance(len(new_rows))
             if bar is not None:
                 bar.update(len(new_rows))
     finally:

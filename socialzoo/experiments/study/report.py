@@ -140,12 +140,15 @@ def _protocol_lines(tests: Sequence[Mapping]) -> list[str]:
 def generated_blocks(tests: Sequence[Mapping], trains: Sequence[Mapping],
                      episodes: Sequence[Mapping]) -> dict[str, str]:
     """The report's generated Markdown blocks, by name: ``findings`` (one line per
-    finding) and ``run`` (:func:`run_summary`)."""
+    finding), ``run`` (:func:`run_summary`) and ``stages`` (the test blocks' measured wall
+    times, :func:`~socialzoo.experiments.study.stages.block_times_markdown`)."""
     from socialzoo.experiments.findings import check_findings, findings_markdown
+    from socialzoo.experiments.study.stages import block_times_markdown
 
     findings = check_findings(episodes or tests)
     table = findings_markdown(findings).split("\n\n", 1)[0] + "\n"
-    return {"findings": table, "run": run_summary(tests, trains, episodes)}
+    return {"findings": table, "run": run_summary(tests, trains, episodes),
+            "stages": block_times_markdown(tests)}
 
 
 def replace_block(text: str, name: str, body: str, source: str = "") -> str:

@@ -24,7 +24,8 @@ log = logging.getLogger(__name__)
 #: Setting columns of ``study_table.csv`` (then mean, ci95 and count of every metric).
 TABLE_COLUMNS = ("run_dir", "policy", "train_run", "train_scenario", "train_human_model",
                  "scenario", "human_model", "n_humans", "noise", "robot_visible", "trials",
-                 "episodes", "complete", "scale", "checkpoint", "look_ahead", "study_commit")
+                 "episodes", "complete", "scale", "checkpoint", "look_ahead", "study_commit",
+                 "wall_s", "timed_episodes", "started_utc", "finished_utc")
 TRAINING_COLUMNS = ("run_dir", "policy", "scenario", "human_model", "n_humans", "seed",
                     "scale", "episodes", "il_episodes", "best_validation_return",
                     "best_episode", "final_episodes", "final_success", "final_collision",
@@ -153,7 +154,8 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
            "episodes": episodes, "complete": episodes >= trials,
            "scale": config.get("scale", ""), "checkpoint": checkpoint,
            "look_ahead": _look_ahead(setting, config),
-           "study_commit": config.get("study_commit") or ""}
+           "study_commit": config.get("study_commit") or "",
+           **_timing_columns(run_dir)}
     stats = summary.get("metrics") or {}
     for name in metrics:
         entry = stats.get(name) or {}
@@ -161,6 +163,20 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
             value = entry.get(key)
             row[name + suffix] = math.nan if value is None else value
     return row
+
+
+def _timing_columns(run_dir: Path) -> dict[str, Any]:
+    """The setting's measured wall time (:mod:`socialzoo.utils.timing`): seconds summed over
+    the processes that ran it, the episodes they timed (fewer than ``episodes`` when part
+    ran before timings were recorded), first start and last write (UTC); empty when the
+    run has no record."""
+    from socialzoo.utils.timing import read_timing
+
+    timing = read_timing(run_dir)
+    if not timing:
+        return {"wall_s": "", "timed_episodes": "", "started_utc": "", "finished_utc": ""}
+    return {"wall_s": round(timing["wall_s"], 3), "timed_episodes": timing["units"],
+            "started_utc": timing["started_utc"], "finished_utc": timing["finished_utc"]}
 
 
 def _look_ahead(setting: Mapping, config: Mapping) -> str:
