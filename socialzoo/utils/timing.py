@@ -1,11 +1,12 @@
 """The wall-clock record of a resumable run: ``timing.json`` beside its results.
 
-A run that is cut off and resumed is finished by several processes; each adds a *segment*
-(when it started and last wrote, in UTC, its wall seconds, the units of work it did:
-trials, episodes, and the code that did them, :func:`~socialzoo.utils.run_dirs.code_version`). The record is rewritten atomically as the work advances, so a killed
-segment keeps the time it spent up to its last write. It is kept out of the results
-themselves (``episodes.csv``, ``summary.json``): the same setting run twice gives the same
-results, never the same timings.
+A run that is cut off and resumed is finished by several processes; each adds a *segment*:
+when it started and last wrote (UTC), its wall seconds, the units of work it did (trials,
+episodes) and the code that did them (:func:`~socialzoo.utils.run_dirs.code_version`). The
+record is rewritten atomically as the work advances, so a killed segment keeps the time it
+spent up to its last write. It is kept out of the results themselves (``episodes.csv``,
+``summary.json``): the same setting run twice gives the same results, never the same
+timings.
 """
 
 from __future__ import annotations
