@@ -217,13 +217,14 @@ def test_finding_2_baselines():
     assert f.verdict == "not" and holds(f) == [False] * 5
 
 
-def test_finding_3_training_scenario():
-    def good(s):
-        if s["train_scenario"] == "hs":
-            return dict(time_to_goal=18.0, average_acceleration=0.3, average_jerk=2.0,
-                        space_compliance=0.9, discounted_return=0.2)
-        return dict(success=0.9, spl=0.6) if s["train_scenario"] == "pt" else {}
+def f3_good(s):
+    if s["train_scenario"] == "hs":
+        return dict(time_to_goal=18.0, average_acceleration=0.3, average_jerk=2.0,
+                    space_compliance=0.9, discounted_return=0.2)
+    return dict(success=0.9, spl=0.6) if s["train_scenario"] == "pt" else {}
 
+
+def test_finding_3_training_scenario():
     def bad(s):
         if s["train_scenario"] == "hs":
             return dict(success=0.5, time_to_goal=25.0, average_acceleration=0.9,
@@ -231,19 +232,13 @@ def test_finding_3_training_scenario():
                         spl=0.3)
         return dict(success=0.5, spl=0.8) if s["train_scenario"] == "cc" else dict(spl=0.9)
 
-    assert verdict(world(good, policies=("sarl",)), 3).verdict == "reproduced"
+    assert verdict(world(f3_good, policies=("sarl",)), 3).verdict == "reproduced"
     f = verdict(world(bad, policies=("sarl",)), 3)
     assert f.verdict == "not" and holds(f) == [False] * 7
 
 
 def test_finding_3_needs_a_training_model_every_scenario_has():
-    def good(s):
-        if s["train_scenario"] == "hs":
-            return dict(time_to_goal=18.0, average_acceleration=0.3, average_jerk=2.0,
-                        space_compliance=0.9, discounted_return=0.2)
-        return dict(success=0.9, spl=0.6) if s["train_scenario"] == "pt" else {}
-
-    rows = world(good, policies=("sarl",))
+    rows = world(f3_good, policies=("sarl",))
     # CC trained with HSFM humans only, PT with SFM only: no model in common, no verdict
     apart = [r for r in rows if (r["train_scenario"], r["train_human_model"]) not in
              {("cc", "orca"), ("cc", "sfm"), ("pt", "orca"), ("pt", "hsfm")}]
