@@ -116,3 +116,36 @@ def test_noisy_relative_helper():
     np.testing.assert_array_equal(v[0], velocity[0])  # zero relative velocity: no noise
     eps = np.random.default_rng(0).standard_normal((2, 1, 2))
     np.testing.assert_allclose(p[0], position[0] + 0.2 * 5.0 * eps[0])
+
+
+def test_the_lookahead_observes_its_prediction_with_the_same_noise():
+    """Under measurement noise a value policy's look-ahead sees the predicted crowd as it
+    sees the crowd (noisy), from its own streams: the env's observations are unchanged."""
+    from socialzoo.policies.lookahead import HumanPredictor
+
+    def run(sigma, predict):
+        env = socialzoo.parallel_env(scenario="cc", human_model="hsfm", n_humans=5,
+                                     noise=sigma, obs_dtype="float64")
+        obs, _ = env.reset(seed=3)
+        predictor = HumanPredictor(env.core.config, "model")
+        seen, predicted, true = [], [], []
+        for _ in range(5):
+            if predict:
+                position, _ = predictor.from_core(env.core)
+                truth, _ = env.core.predict_humans(predictor.model, env.core.config.substeps,
+                                                   env.core.config.human_dt)
+                predicted.append(position[0])
+                true.append(truth[0])
+            obs, *_ = env.step({"robot": np.array([0.3, 0.2])})
+            seen.append(split_robot_observation(obs["robot"])["humans"][:, :4])
+        return np.array(seen), np.array(predicted), np.array(true)
+
+    seen_alone, _, _ = run(0.2, predict=False)
+    seen, predicted, true = run(0.2, predict=True)
+    np.testing.assert_array_equal(seen, seen_alone)  # the env's noise is its own
+    error = np.abs(predicted - true)
+    assert error.max() > 0.05  # the true crowd is not handed to the value network
+    again = run(0.2, predict=True)[1]
+    np.testing.assert_array_equal(predicted, again)  # reproducible per seed
+    _, clean, clean_true = run(0.0, predict=True)
+    np.testing.assert_array_equal(clean, clean_true)  # no noise: the model's prediction

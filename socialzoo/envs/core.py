@@ -128,8 +128,10 @@ class SocialNavCore:
         self.model = make_crowd_model(config.human_model, config.human_model_params)
         b, n = batch_size, config.n_humans
         self.rngs = [np.random.default_rng() for _ in range(b)]
-        # observation noise has its own streams so the crowd is the same with or without it
+        # observation noise has its own streams so the crowd is the same with or without it;
+        # the look-ahead's observed predictions (observed_prediction) have theirs
         self.noise_rngs = [np.random.default_rng() for _ in range(b)]
+        self.prediction_noise_rngs = [np.random.default_rng() for _ in range(b)]
         self.layouts: list[Layout | None] = [None] * b
         self.obstacles: list[PackedObstacles] = [pack_obstacles(None)] * b
         self.state = CrowdState(
@@ -245,7 +247,9 @@ class SocialNavCore:
         )
         self.layouts[index] = layout
         self._trigger[index] = self.scenario.trigger_distance(layout)
-        self.noise_rngs[index] = np.random.default_rng(self.rngs[index].integers(2**63))
+        noise_seed = int(self.rngs[index].integers(2**63))
+        self.noise_rngs[index] = np.random.default_rng(noise_seed)
+        self.prediction_noise_rngs[index] = np.random.default_rng([noise_seed, 1])
         self.obstacles[index] = pack_obstacles(layout.obstacles)
         self._has_obstacles[index] = len(self.obstacles[index]) > 0
         self._any_obstacles = bool(self._has_obstacles.any())
@@ -706,6 +710,25 @@ class SocialNavCore:
         if k:
             humans[:, n:] = self._obstacle_rows.current(self.robot.position)
         return robot, humans
+
+    def observed_prediction(
+        self, position: np.ndarray, velocity: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted human states (position, velocity [B, N, 2], m and m/s, e.g. from
+        :meth:`predict_humans`) as the robot would observe them: with the configured
+        measurement noise relative to the robot's current state, drawn from each slot's own
+        look-ahead stream (so the env's observations and the crowd are unchanged). Without
+        noise, the states themselves."""
+        if self.config.noise <= 0 or not self.n_humans:
+            return position, velocity
+        return noisy_relative(
+            self.prediction_noise_rngs,
+            self.robot.position,
+            self.robot.velocity,
+            position,
+            velocity,
+            self.config.noise,
+        )
 
     def observations(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
         """Every agent's flat observation (:mod:`socialzoo.envs.observations`) in one kernel

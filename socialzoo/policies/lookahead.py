@@ -85,10 +85,17 @@ class HumanPredictor:
                 np.concatenate([velocity, np.zeros_like(rows[..., _HP])], axis=1))
 
     def _humans_from_core(self, core: SocialNavCore) -> tuple[np.ndarray, np.ndarray]:
+        """The prediction from the simulator's state, observed as the robot observes the
+        humans: under measurement noise (``config.noise``) the predicted states carry it too
+        (:meth:`~socialzoo.envs.core.SocialNavCore.observed_prediction`), so the look-ahead
+        never hands the value network the true crowd."""
         s = core.state
         if self.predictor == "constant_velocity":
-            return s.position + s.velocity * self.config.robot_step, s.velocity.copy()
-        return core.predict_humans(self.model, self.config.substeps, self.config.human_dt)
+            predicted = s.position + s.velocity * self.config.robot_step, s.velocity.copy()
+        else:
+            predicted = core.predict_humans(self.model, self.config.substeps,
+                                            self.config.human_dt)
+        return core.observed_prediction(*predicted)
 
     def from_observation(self, humans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Constant-velocity prediction from observed neighbours [..., N + K, 7] (the
