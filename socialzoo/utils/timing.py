@@ -28,15 +28,23 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+def _segments(path: Path) -> list[dict]:
+    """The segments of a ``timing.json`` (none when it is missing or unreadable)."""
+    try:
+        return list(json.loads(path.read_text())["segments"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+
+
 def read_timing(run_dir: str | os.PathLike) -> dict[str, Any]:
     """The run's totals: ``wall_s`` (summed over segments), ``units`` (the work they timed),
     ``segments``, ``started_utc`` (the first segment's start), ``finished_utc`` (the last
     write) and ``code_versions`` (of the segments, in order, repeats dropped); an empty
     dict for a run without a record (or an unreadable one)."""
+    segments = _segments(Path(run_dir) / TIMING_FILE)
+    if not segments:
+        return {}
     try:
-        segments = json.loads((Path(run_dir) / TIMING_FILE).read_text())["segments"]
-        if not segments:
-            return {}
         return {"wall_s": sum(float(s["wall_s"]) for s in segments),
                 "units": sum(int(s["units"]) for s in segments),
                 "segments": len(segments),
@@ -44,7 +52,7 @@ def read_timing(run_dir: str | os.PathLike) -> dict[str, Any]:
                 "finished_utc": max(s["finished_utc"] for s in segments),
                 "code_versions": list(dict.fromkeys(str(s.get("code_version", ""))
                                                     for s in segments))}
-    except (OSError, ValueError, KeyError, TypeError):
+    except (ValueError, KeyError, TypeError):  # a segment without its fields
         return {}
 
 
@@ -58,13 +66,7 @@ class RunTiming:
 
     def __init__(self, run_dir: str | os.PathLike, fresh: bool) -> None:
         self.path = Path(run_dir) / TIMING_FILE
-        earlier: list[dict] = []
-        if not fresh:
-            try:
-                earlier = list(json.loads(self.path.read_text())["segments"])
-            except (OSError, ValueError, KeyError, TypeError):
-                earlier = []
-        self.earlier = earlier
+        self.earlier = [] if fresh else _segments(self.path)
         self.started = _now()
         self.clock = time.perf_counter()
         self.units = 0

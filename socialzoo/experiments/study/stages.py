@@ -10,23 +10,19 @@ hand-copied logs.
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from socialzoo.experiments.findings.pooling import UNSEEN
-
-BLOCK_KINDS = ("main", "noise", "obstacles", "unseen", "other")
+from socialzoo.experiments.findings.pooling import UNSEEN, _float, _noise
 
 
 def block_kind(row: Mapping[str, Any]) -> str:
-    """The kind of test block a study-table row belongs to."""
+    """The kind of test block a study-table row belongs to: "main", "noise", "obstacles",
+    "unseen" or "other"."""
     scenario = str(row.get("scenario", ""))
-    try:
-        noise = float(row.get("noise") or 0.0)
-    except ValueError:
-        noise = 0.0
-    if noise > 0:
+    if _noise(row) > 0:
         return "noise"
     if scenario == "ccso":
         return "obstacles"
@@ -35,11 +31,10 @@ def block_kind(row: Mapping[str, Any]) -> str:
     return "main" if scenario in ("cc", "pt") else "other"
 
 
-def _number(value: Any) -> float | None:
-    try:
-        return float(value) if str(value) != "" else None
-    except (TypeError, ValueError):
-        return None
+def _count(value: Any) -> int:
+    """A table cell as a count (0 for an empty cell)."""
+    number = _float(value)
+    return int(number) if math.isfinite(number) else 0
 
 
 def block_times(tests: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -52,15 +47,14 @@ def block_times(tests: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         blocks[(run, block_kind(row), str(row.get("study_commit") or ""))].append(row)
     out = []
     for (run, kind, commit), rows in blocks.items():
-        timed = [r for r in rows if _number(r.get("wall_s")) is not None]
+        timed = [r for r in rows if math.isfinite(_float(r.get("wall_s")))]
         if not timed:
             continue
         out.append({"run": run, "kind": kind, "commit": commit, "settings": len(rows),
                     "timed_settings": len(timed),
-                    "episodes": sum(int(_number(r.get("episodes")) or 0) for r in rows),
-                    "timed_episodes": sum(int(_number(r.get("timed_episodes")) or 0)
-                                          for r in timed),
-                    "wall_s": sum(_number(r["wall_s"]) or 0.0 for r in timed),
+                    "episodes": sum(_count(r.get("episodes")) for r in rows),
+                    "timed_episodes": sum(_count(r.get("timed_episodes")) for r in timed),
+                    "wall_s": sum(_float(r["wall_s"]) for r in timed),
                     "started_utc": min(str(r["started_utc"]) for r in timed),
                     "finished_utc": max(str(r["finished_utc"]) for r in timed)})
     return sorted(out, key=lambda b: (b["started_utc"], b["run"], b["kind"]))
