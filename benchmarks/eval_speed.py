@@ -13,6 +13,11 @@ visible, substep 0.01 s, trials seeded 1000 + k), it measures:
 * ``forward_ms``: the wall time of the network forwards of one decision, measured inside
   whole test episodes (the network's ``forward`` is timed in place), and
   ``forward_gflops`` = ``forward_flops`` / that time;
+* ``floor_ms``: the decision's compute kernels alone (its matrix products and fused LSTM
+  layers, recorded and replayed back to back at their own shapes:
+  :mod:`socialzoo.utils.kernel_floor`), the fastest the forward can be without changing
+  its shapes; ``floor_gflops`` = ``forward_flops`` / that time, and ``floor_fraction`` =
+  ``floor_ms`` / ``forward_ms``, the share of the forward its kernels take;
 * ``episode_ms``: a whole test episode (reset to the end); ``overhead_fraction``: the
   share of it that is not the network forward (env, look-ahead crowd prediction, Python).
 
@@ -43,6 +48,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from socialzoo.envs.parallel import SocialNavParallelEnv
 from socialzoo.policies import make_policy
 from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.kernel_floor import record_kernels, replay_seconds
 from socialzoo.utils.machine import StealMeter, gemm_gflops
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -151,6 +157,7 @@ def measure(name: str, n_humans: int, episodes: int) -> dict:
     flops = decision_flops(policy, obs["robot"])
     run_episodes(env, policy, [0])  # warm-up: numba compilation, caches
     reference = decision_flops(policy, obs["robot"], literal=True)
+    floor_s = replay_seconds(record_kernels(lambda: policy.act(obs["robot"])), repeats=50)
     timer = ForwardTimer(network) if isinstance(network, torch.nn.Module) else None
     decisions, episode_s, outcomes = run_episodes(
         env, policy, [SEED_OFFSET + k for k in range(episodes)])
@@ -163,6 +170,10 @@ def measure(name: str, n_humans: int, episodes: int) -> dict:
            "forward_ms": forward_ms,
            "forward_gflops": (flops / (forward_ms / 1e3) / 1e9
                               if flops and forward_s > 0 else None),
+           "floor_ms": 1e3 * floor_s if floor_s else None,
+           "floor_gflops": flops / floor_s / 1e9 if flops and floor_s else None,
+           "floor_fraction": (floor_s / (forward_s / decisions)
+                              if floor_s and forward_s > 0 else None),
            "episode_ms": 1e3 * episode_s / episodes,
            "decision_ms": 1e3 * episode_s / decisions,
            "overhead_fraction": 1.0 - forward_s / episode_s,
@@ -184,7 +195,7 @@ def main() -> None:
     load_before = os.getloadavg()
     rows = []
     print(f"{'policy':<14}{'N':>3}{'GEMM':>8}{'fwd GF/s':>10}{'ratio':>7}{'MFLOP':>8}"
-          f"{'ref MFLOP':>10}{'fwd ms':>8}{'ep ms':>9}{'overhead':>9}")
+          f"{'ref MFLOP':>10}{'fwd ms':>8}{'floor ms':>9}{'ep ms':>9}{'overhead':>9}")
     for n in args.sizes:
         for name in args.policies:
             gemm = gemm_gflops()  # beside each cell: load changes during the run
@@ -195,7 +206,8 @@ def main() -> None:
             print(f"{name:<14}{n:>3}{gemm:>8.1f}"
                   f"{(rate or 0):>10.1f}{(row['forward_to_gemm'] or 0):>7.2f}"
                   f"{row['forward_flops'] / 1e6:>8.2f}{row['reference_flops'] / 1e6:>10.2f}"
-                  f"{row['forward_ms']:>8.3f}{row['episode_ms']:>9.1f}"
+                  f"{row['forward_ms']:>8.3f}{(row['floor_ms'] or 0):>9.3f}"
+                  f"{row['episode_ms']:>9.1f}"
                   f"{row['overhead_fraction']:>9.2f}", flush=True)
     result = {"benchmark": "eval_speed", "threads": 1, "episodes": args.episodes,
               "machine": platform.machine(), "processor": platform.processor(),

@@ -85,6 +85,10 @@ def _host(payload: dict) -> str:
             f"CPU stolen {0.0 if steal is None else steal:.1%}")
 
 
+def _ratio(value: float | None, over: float = 1.0) -> str:
+    return "–" if value is None else f"{value / over:.2f}"
+
+
 def evaluation_section(ev: dict) -> list[str]:
     rows = ev["rows"]
     out = ["## Test episodes: the decision forward against the GEMM rate", "",
@@ -93,7 +97,11 @@ def evaluation_section(ev: dict) -> list[str]:
            "are the matrix products torch runs for one decision; *literal* those of the "
            "textbook network (SARL's `forward_reference`). The overhead is the share of an "
            "episode that is not the network forward (env, the look-ahead's crowd "
-           "prediction, Python).", ""]
+           "prediction, Python). *Kernels*: the decision's matrix products and fused LSTM "
+           "layers alone, replayed back to back at their own shapes "
+           "(`socialzoo.utils.kernel_floor`): *kernels / GEMM* is the rate those shapes "
+           "allow, the ceiling of the forward without changing them, and *kernels / "
+           "forward* the share of the forward they take.", ""]
     table = []
     for r in rows:
         learned = r["forward_flops"] > 0
@@ -103,10 +111,12 @@ def evaluation_section(ev: dict) -> list[str]:
                       f"{r['forward_ms']:.3f}" if learned else "–",
                       f"{r['forward_gflops']:.1f}" if learned else "–",
                       f"{r['forward_to_gemm']:.2f}" if learned else "–",
+                      _ratio(r.get("floor_gflops"), r["gemm_gflops"]) if learned else "–",
+                      _ratio(r.get("floor_fraction")) if learned else "–",
                       f"{r['episode_ms']:.1f}", f"{r['overhead_fraction']:.2f}"])
     out += _table(["policy", "N", "GEMM GFLOP/s", "MFLOP executed", "MFLOP literal",
-                   "forward ms", "forward GFLOP/s", "forward / GEMM", "episode ms",
-                   "overhead"], table)
+                   "forward ms", "forward GFLOP/s", "forward / GEMM", "kernels / GEMM",
+                   "kernels / forward", "episode ms", "overhead"], table)
     out += ["", "(Each benchmark records the 1-minute load average at its start: a lagging "
             "mean, still high a few seconds after the study's trainings were paused.)"]
     at = {r["policy"]: r for r in rows if r["n_humans"] == TARGET_N}
@@ -114,9 +124,13 @@ def evaluation_section(ev: dict) -> list[str]:
     for policy in ("sarl", "lstm_rl_value", "lstm_rl"):
         if policy in at:
             r = at[policy]
-            out.append(f"* {policy}: forward / GEMM "
-                       f"{_verdict(r['forward_to_gemm'], FORWARD_TARGET, True)}, overhead "
-                       f"{_verdict(r['overhead_fraction'], OVERHEAD_TARGET, False)}")
+            line = (f"* {policy}: forward / GEMM "
+                    f"{_verdict(r['forward_to_gemm'], FORWARD_TARGET, True)}, overhead "
+                    f"{_verdict(r['overhead_fraction'], OVERHEAD_TARGET, False)}")
+            if r.get("floor_gflops"):
+                line += (f"; its kernels alone, at their shapes, run at "
+                         f"{r['floor_gflops'] / r['gemm_gflops']:.2f} of the GEMM rate")
+            out.append(line)
     if "sarl" in at:
         r = at["sarl"]
         out.append(f"* SARL executes {r['forward_flops'] / r['reference_flops']:.0%} of the "
@@ -202,13 +216,15 @@ def training_section(ts: dict) -> list[str]:
                       f"{r['ms_per_update_autograd']:.2f}",
                       f"{r['ms_per_update_plain_pytorch']:.2f}", f"{r['batch_mflop']:.1f}",
                       f"{r['batch_gflops']:.1f}", f"{r['gemm_gflops']:.1f}",
-                      f"{r['batch_gemm_fraction']:.2f}", f"{run:.1f}",
+                      f"{r['batch_gemm_fraction']:.2f}",
+                      _ratio(r.get("floor_gemm_fraction")), _ratio(r.get("floor_fraction")),
+                      f"{run:.1f}",
                       f"{slice_['wall_s_per_episode']:.3f}" if slice_ else "–",
                       f"{slice_['wall_s_per_episode'] / per_episode:.2f}" if slice_ else "–"])
     out += _table(["policy", "humans", "learner ms/batch", "autograd ms", "textbook ms",
                    "MFLOP/batch", "batch GFLOP/s", "GEMM GFLOP/s", "batch / GEMM",
-                   "full run min (predicted)", "RL s/episode (measured)",
-                   "measured / batches"], table)
+                   "kernels / GEMM", "kernels / batch", "full run min (predicted)",
+                   "RL s/episode (measured)", "measured / batches"], table)
     out += ["", "*RL s/episode (measured)*: a real run's RL episodes (`Trainer`, the process "
             "collector, `--slice` episodes after a short imitation phase), end to end; "
             "*measured / batches* divides it by the episode's optimizer batches alone."]
@@ -229,11 +245,16 @@ def training_section(ts: dict) -> list[str]:
                      f"(predicted: {run_ratio:.2f}).")
         else:
             text += f"is predicted at {_verdict(run_ratio, RUN_TARGET, False)} times its batches."
-        out += ["", text, "", "What bounds the batch here: its matrix products are small "
-                "(100 or 500 rows, widths of at most 200), which MKL runs well below its "
-                "large-matrix rate on this AVX2 host, and the elementwise passes between them "
-                "(bias, ReLU masks, softmax) are memory-bound; the run itself adds almost "
-                "nothing to its batches."]
+        out += ["", text]
+        if "floor_gemm_fraction" in r:
+            out += ["", f"What bounds the batch: its matrix products are small (100 or 500 "
+                    f"rows, widths of at most 200). Replayed alone at their own shapes they take "
+                    f"{r['floor_ms_per_update']:.2f} ms, {r['floor_gemm_fraction']:.2f} of the "
+                    f"GEMM rate: the ceiling of a batch of these shapes on this host "
+                    f"({'above' if r['floor_gemm_fraction'] >= BATCH_TARGET else 'below'} the "
+                    f"{BATCH_TARGET:.2f} target), and the batch reaches "
+                    f"{r['floor_fraction']:.2f} of it; the rest is the elementwise passes "
+                    f"between the products (bias, ReLU masks, softmax), memory-bound."]
     for policy, r in res.items():
         if "ms_per_update" in r:
             continue

@@ -13,6 +13,9 @@ substep 0.0125 s, the robot invisible), after a warm-up:
   by :class:`torch.utils.flop_counter.FlopCounterMode`), its achieved GFLOP/s and that as
   a fraction of the host's single-thread float32 GEMM rate (measured beside it: the
   ratio compares across hosts, the milliseconds do not);
+* **floor**: the batch's matrix products alone, replayed back to back at their own shapes
+  (:mod:`socialzoo.utils.kernel_floor`): the fastest the batch can be without changing its
+  shapes, its rate as a fraction of the GEMM rate, and the share of the batch they take;
 * **collection**: training episodes per second of the look-ahead collector at ε = 0.1 (the
   greedy-heavy end of the schedule, the costliest), split into simulation (env steps and
   the model's one-step human prediction), action selection (rewards, joint states, the
@@ -57,6 +60,7 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 from socialzoo.utils.io import atomic_write_text
+from socialzoo.utils.kernel_floor import record_kernels, replay_seconds
 from socialzoo.utils.machine import StealMeter, gemm_gflops
 
 POLICIES = {"cadrl": 1, "sarl": 5, "lstm_rl_value": 5}  # value-based: the look-ahead trainer
@@ -83,16 +87,22 @@ def value_memory(policy: str, demos) -> ValueMemory:
     return memory
 
 
-def batch_flops(policy: str, demos) -> int:
-    """FLOPs of one optimizer batch of the learner's loop as executed (matrix products of
-    the forward and the backward pass)."""
+def batch_flops(policy: str, demos) -> tuple[int, float]:
+    """(FLOPs, kernel-floor seconds) of one optimizer batch of the learner's loop: the
+    matrix products of the forward and the backward pass as executed, and those products
+    alone replayed at their own shapes (:mod:`socialzoo.utils.kernel_floor`)."""
     torch.manual_seed(0)
     net = build_network({"kind": policy, "dims": {}})
     loss = ValueLoss(net, train_env(POLICIES[policy]).discount)
     data = value_memory(policy, demos).sample(1, BATCH)
-    with FlopCounterMode(display=False) as counter:
-        loss.loss_and_grad(data["state"][0], data["value"][0])
-    return int(counter.get_total_flops())
+    state, value = data["state"][0], data["value"][0]
+    with flush_denormals():
+        loss.loss_and_grad(state, value)  # creates the .grad buffers
+        with FlopCounterMode(display=False) as counter:
+            loss.loss_and_grad(state, value)
+        floor_s = replay_seconds(record_kernels(lambda: loss.loss_and_grad(state, value)),
+                                 repeats=100)
+    return int(counter.get_total_flops()), floor_s
 
 
 def bench_updates(policy: str, demos, n_updates: int,
@@ -276,7 +286,7 @@ def main() -> None:
         update_s, update_cpu_s = bench_updates(policy, demos, args.updates)
         autograd_s, _ = bench_updates(policy, demos, args.updates, mode="autograd")
         plain_s, _ = bench_updates(policy, demos, args.updates, mode="plain")
-        flops = batch_flops(policy, demos)
+        flops, floor_s = batch_flops(policy, demos)
         coll = bench_collection(policy, args.episodes)
         rl_update_ep = BATCHES * update_s
         il = IL_EPISODES * demo_s / 2 + IL_EPOCHS * (CAPACITY / BATCH) * update_s
@@ -291,6 +301,9 @@ def main() -> None:
             "gemm_gflops": gemm, "batch_mflop": flops / 1e6,
             "batch_gflops": flops / update_s / 1e9,
             "batch_gemm_fraction": flops / update_s / 1e9 / gemm,
+            "floor_ms_per_update": 1e3 * floor_s,
+            "floor_gemm_fraction": flops / floor_s / 1e9 / gemm,
+            "floor_fraction": floor_s / update_s,
             "updates_per_s": 1.0 / update_s,
             "collect_episodes_per_s": 1.0 / coll["seconds_per_episode"],
             "collect": coll, "demo_episodes_per_s": 1.0 / demo_s,
@@ -312,7 +325,7 @@ def main() -> None:
                             "extrapolated_rl_min": RL_EPISODES * per_episode / 60}
         results[policy] = row
     header = (f"{'policy':13s} {'ms/update':>9s} {'cpu ms':>6s} {'autogr':>6s} {'plain':>6s} "
-              f"{'GEMM':>5s} {'GF/s':>5s} {'ratio':>5s} {'upd/s':>7s} "
+              f"{'GEMM':>5s} {'GF/s':>5s} {'ratio':>5s} {'floor':>5s} {'upd/s':>7s} "
               f"{'coll ep/s':>9s} "
               f"{'ms/step':>8s} {'sim':>5s} {'select':>6s} {'update':>6s} "
               f"{'full run min (overlap / inline)':>32s}")
@@ -322,7 +335,7 @@ def main() -> None:
         print(f"{policy:13s} {r['ms_per_update']:9.2f} {r['cpu_ms_per_update']:6.2f} "
               f"{r['ms_per_update_autograd']:6.2f} {r['ms_per_update_plain_pytorch']:6.2f} "
               f"{r['gemm_gflops']:5.1f} {r['batch_gflops']:5.1f} "
-              f"{r['batch_gemm_fraction']:5.2f} "
+              f"{r['batch_gemm_fraction']:5.2f} {r['floor_ms_per_update']:5.2f} "
               f"{r['updates_per_s']:7.0f} "
               f"{r['collect_episodes_per_s']:9.2f} {r['collect']['ms_per_step']:8.2f} "
               f"{s['simulation']:5.0%} {s['action_selection']:6.0%} {s['updates']:6.0%} "
