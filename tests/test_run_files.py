@@ -67,10 +67,11 @@ def test_run_timing_keeps_earlier_segments_unless_fresh(tmp_path):
 
     assert read_timing(tmp_path) == {}  # no record
     first = RunTiming(tmp_path, fresh=True)
-    first.advance(2)
-    first.advance(3)
+    first.advance(2, cpu_s=1.5)
+    first.advance(3, cpu_s=0.25)
     once = read_timing(tmp_path)
     assert (once["units"], once["segments"]) == (5, 1) and once["wall_s"] >= 0
+    assert once["cpu_s"] == 1.75
     second = RunTiming(tmp_path, fresh=False)  # a resumed process adds its segment
     second.advance(4)
     twice = read_timing(tmp_path)
@@ -80,6 +81,13 @@ def test_run_timing_keeps_earlier_segments_unless_fresh(tmp_path):
     assert (read_timing(tmp_path)["units"], read_timing(tmp_path)["segments"]) == (1, 1)
     with pytest.raises(ValueError, match="got -1"):
         second.advance(-1)
+    with pytest.raises(ValueError, match="CPU seconds must be >= 0, got -0.5"):
+        second.advance(1, cpu_s=-0.5)
+    # a segment written before CPU records: the run's CPU total is unknown, not short
+    record = json.loads((tmp_path / "timing.json").read_text())
+    del record["segments"][0]["cpu_s"]
+    (tmp_path / "timing.json").write_text(json.dumps(record))
+    assert read_timing(tmp_path)["cpu_s"] is None
     (tmp_path / "timing.json").write_text("{not json")
     assert read_timing(tmp_path) == {}
 
@@ -98,6 +106,7 @@ def test_evaluate_times_each_process_that_ran_trials(tmp_path):
 
     timing, config = run(2, "aaaaaaa", chunk=1)
     assert timing["units"] == 2 and timing["code_versions"] == [code_version()]
+    assert 0.0 < timing["cpu_s"]  # the trials' own CPU seconds
     # a finished setting checked again from another commit: no segment, its config kept
     timing, config = run(2, "bbbbbbb")
     assert timing["segments"] == 1 and "aaaaaaa" in config

@@ -31,6 +31,7 @@ import multiprocessing
 import multiprocessing.connection
 import os
 import threading
+import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -238,6 +239,13 @@ def _run_trials(setting: EvalSetting, trials: list[int], episode_dir: str | None
         if save:
             _save_episode(record, env, Path(episode_dir), trial, attention)
     return rows
+
+
+def _timed_trials(*args: Any) -> tuple[list[dict[str, Any]], float]:
+    """Worker task: :func:`_run_trials` and the CPU seconds it used in this process."""
+    start = time.process_time()
+    rows = _run_trials(*args)
+    return rows, time.process_time() - start
 
 
 def _save_episode(record, env, directory: Path, trial: int,
@@ -460,19 +468,19 @@ def _evaluate_locked(setting: EvalSetting, run_dir: Path, workers: int, save_epi
                    desc=f"{setting.policy} {dict(setting.env).get('scenario', 'cc')}")
     try:
         if workers <= 1:
-            results: Iterable[list[dict]] = (
-                _run_trials(setting, t, episode_dir, save_episodes, device, batch_size)
+            results: Iterable[tuple[list[dict], float]] = (
+                _timed_trials(setting, t, episode_dir, save_episodes, device, batch_size)
                 for t in tasks)
         else:
             pool = _pool(workers)
-            pending = [pool.submit(_run_trials, setting, t, episode_dir, save_episodes, device,
-                                   batch_size) for t in tasks]
+            pending = [pool.submit(_timed_trials, setting, t, episode_dir, save_episodes,
+                                   device, batch_size) for t in tasks]
             results = (f.result() for f in futures.as_completed(pending))
-        for new_rows in results:
+        for new_rows, cpu_s in results:
             rows.extend(new_rows)
             write_episodes(path, rows)
             if timing is not None:
-                timing.advance(len(new_rows))
+                timing.advance(len(new_rows), cpu_s)
             if bar is not None:
                 bar.update(len(new_rows))
     finally:

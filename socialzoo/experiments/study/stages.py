@@ -40,7 +40,8 @@ def _count(value: Any) -> int:
 def block_times(tests: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One entry per block with at least one timed setting: ``run``, ``kind``, ``commit``,
     ``settings``, ``timed_settings``, ``episodes``, ``timed_episodes``, ``wall_s`` (summed),
-    ``started_utc``, ``finished_utc``; in order of their first start."""
+    ``cpu_s`` (summed; NaN unless every timed setting has it), ``started_utc``,
+    ``finished_utc``; in order of their first start."""
     blocks: dict[tuple[str, str, str], list[Mapping]] = defaultdict(list)
     for row in tests:
         run = str(row.get("train_run") or row.get("policy", ""))
@@ -55,6 +56,7 @@ def block_times(tests: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                     "episodes": sum(_count(r.get("episodes")) for r in rows),
                     "timed_episodes": sum(_count(r.get("timed_episodes")) for r in timed),
                     "wall_s": sum(_float(r["wall_s"]) for r in timed),
+                    "cpu_s": sum(_float(r.get("cpu_s")) for r in timed),
                     "started_utc": min(str(r["started_utc"]) for r in timed),
                     "finished_utc": max(str(r["finished_utc"]) for r in timed)})
     return sorted(out, key=lambda b: (b["started_utc"], b["run"], b["kind"]))
@@ -75,12 +77,13 @@ def block_times_markdown(tests: Sequence[Mapping[str, Any]]) -> str:
         return ("No test setting here has a timing record yet: every block so far ran "
                 "before `evaluate.py` wrote `timing.json`.\n")
     lines = ["| run | block | test commit | settings (timed) | episodes (timed) | "
-             "wall time, summed | first start – last write |",
-             "|---|---|---|---|---|---|---|"]
+             "wall time, summed | CPU time, summed | first start – last write |",
+             "|---|---|---|---|---|---|---|---|"]
     for b in blocks:
+        cpu = f"{b['cpu_s'] / 60:.1f} min" if math.isfinite(b["cpu_s"]) else "–"
         lines.append(
             f"| {b['run']} | {b['kind']} | {b['commit'] or 'not recorded'} | "
             f"{b['settings']} ({b['timed_settings']}) | "
             f"{b['episodes']:,} ({b['timed_episodes']:,}) | {b['wall_s'] / 60:.1f} min | "
-            f"{_span(b['started_utc'], b['finished_utc'])} |")
+            f"{cpu} | {_span(b['started_utc'], b['finished_utc'])} |")
     return "\n".join(lines) + "\n"

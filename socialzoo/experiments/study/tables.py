@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 TABLE_COLUMNS = ("run_dir", "policy", "train_run", "train_scenario", "train_human_model",
                  "scenario", "human_model", "n_humans", "noise", "robot_visible", "trials",
                  "episodes", "complete", "scale", "checkpoint", "look_ahead", "study_commit",
-                 "wall_s", "timed_episodes", "started_utc", "finished_utc")
+                 "wall_s", "timed_episodes", "started_utc", "finished_utc", "cpu_s")
 TRAINING_COLUMNS = ("run_dir", "policy", "scenario", "human_model", "n_humans", "seed",
                     "scale", "episodes", "il_episodes", "best_validation_return",
                     "best_episode", "final_episodes", "final_success", "final_collision",
@@ -168,15 +168,19 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
 def _timing_columns(run_dir: Path) -> dict[str, Any]:
     """The setting's measured wall time (:mod:`socialzoo.utils.timing`): seconds summed over
     the processes that ran it, the episodes they timed (fewer than ``episodes`` when part
-    ran before timings were recorded), first start and last write (UTC); empty when the
-    run has no record."""
+    ran before timings were recorded), first start and last write (UTC), and the CPU
+    seconds they used (empty where a segment predates CPU records); all empty when the run
+    has no record."""
     from socialzoo.utils.timing import read_timing
 
     timing = read_timing(run_dir)
     if not timing:
-        return {"wall_s": "", "timed_episodes": "", "started_utc": "", "finished_utc": ""}
+        return {"wall_s": "", "timed_episodes": "", "started_utc": "", "finished_utc": "",
+                "cpu_s": ""}
+    cpu = timing.get("cpu_s")
     return {"wall_s": round(timing["wall_s"], 3), "timed_episodes": timing["units"],
-            "started_utc": timing["started_utc"], "finished_utc": timing["finished_utc"]}
+            "started_utc": timing["started_utc"], "finished_utc": timing["finished_utc"],
+            "cpu_s": "" if cpu is None else round(cpu, 3)}
 
 
 def _look_ahead(setting: Mapping, config: Mapping) -> str:
