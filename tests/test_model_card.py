@@ -60,6 +60,12 @@ def test_model_card_states_setting_reduced_schedule_and_results(tmp_path):
     full = model_card(_run(tmp_path, "full", scale=1.0, best_episode=0, commit="83b0656"), "x")
     assert "**the reference schedule**" in full and "imitation-learning weights" in full
     assert "Trained at commit `83b0656`" in full
+    # no study_commit in the config: the code version the run's identity.json recorded
+    run = _run(tmp_path, "identity", scale=1.0)
+    (run / "identity.json").write_text(json.dumps(
+        {"code_version": "socialzoo 0.1.0 (git 46195ac)"}))
+    assert "Trained at commit `46195ac` (the code version in the run's `identity.json`)" \
+        in model_card(run, "x")
 
 
 def test_ship_copies_a_loadable_policy_and_skips_unfinished_runs(tmp_path):

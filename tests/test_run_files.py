@@ -112,3 +112,18 @@ def test_evaluate_times_each_process_that_ran_trials(tmp_path):
     assert timing["segments"] == 1 and "aaaaaaa" in config
     timing, config = run(3, "ccccccc")  # one more trial: a segment, and its config
     assert (timing["units"], timing["segments"]) == (3, 2) and "ccccccc" in config
+
+
+def test_the_commit_that_ran_a_run_is_stated_or_recorded(tmp_path):
+    from socialzoo.utils.run_dirs import code_commit, recorded_commit
+
+    assert code_commit("socialzoo 0.1.0 (git 46195ac)") == "46195ac"
+    assert code_commit("socialzoo 0.1.0 (git 46195ac+dirty)") == "46195ac+dirty"
+    assert code_commit("socialzoo 0.1.0") == ""  # installed without git
+    assert recorded_commit(tmp_path, {}) == ""  # no identity.json, no study_commit
+    (tmp_path / "identity.json").write_text(
+        json.dumps({"code_version": "socialzoo 0.1.0 (git 46195ac)"}))
+    assert recorded_commit(tmp_path, {}) == "46195ac"
+    assert recorded_commit(tmp_path, {"study_commit": "0123abc"}) == "0123abc"  # stated wins
+    (tmp_path / "identity.json").write_text("{damaged")
+    assert recorded_commit(tmp_path, {}) == ""

@@ -50,6 +50,7 @@ import json
 import math
 import numbers
 import os
+import re
 import subprocess
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -143,6 +144,27 @@ def code_version() -> str:
         return f"socialzoo {__version__}"
     return (f"socialzoo {__version__} (git {commit.stdout.strip()}"
             f"{'+dirty' if dirty.stdout.strip() else ''})")
+
+
+def code_commit(version: str) -> str:
+    """The git commit a :func:`code_version` string names (``"46195ac"``, or
+    ``"46195ac+dirty"`` for a tree with uncommitted changes); ``""`` when it names none."""
+    match = re.search(r"\(git ([0-9a-f]+(?:\+dirty)?)\)", str(version))
+    return match.group(1) if match else ""
+
+
+def recorded_commit(run_dir: str | os.PathLike, config: Mapping[str, Any]) -> str:
+    """The commit that ran ``run_dir``: its config's ``study_commit`` where the launcher
+    set one, else the commit in the code version its ``identity.json`` recorded when the
+    run began (``""`` when neither says)."""
+    stated = config.get("study_commit")
+    if stated:
+        return str(stated)
+    try:
+        data = json.loads((Path(run_dir) / RECORD).read_text())
+    except (OSError, ValueError):
+        return ""
+    return code_commit(data.get("code_version", "")) if isinstance(data, Mapping) else ""
 
 
 # --------------------------------------------------------------------------- configs

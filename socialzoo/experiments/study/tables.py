@@ -16,6 +16,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from socialzoo.experiments.study.plan import _csv_rows, _read_json
+from socialzoo.utils.run_dirs import recorded_commit
 
 log = logging.getLogger(__name__)
 
@@ -154,7 +155,7 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
            "episodes": episodes, "complete": episodes >= trials,
            "scale": config.get("scale", ""), "checkpoint": checkpoint,
            "look_ahead": _look_ahead(setting, config),
-           "study_commit": config.get("study_commit") or "",
+           "study_commit": recorded_commit(run_dir, config),
            **_timing_columns(run_dir)}
     stats = summary.get("metrics") or {}
     for name in metrics:
