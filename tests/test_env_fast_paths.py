@@ -187,12 +187,16 @@ def test_respawn_kernel_is_the_numpy_rule(name, with_velocity):
 
 
 def _reset_agents_reference(state, crowd, mask):
-    """CrowdState.reset_agents as plain numpy (the definition the kernel replaced)."""
+    """CrowdState.reset_agents as plain numpy (the definition the kernel replaced), with the
+    simulator's C-library atan2: numpy's arctan2 differs in the last bit on AVX-512 hosts
+    (socialzoo.sim.libm)."""
+    from socialzoo.sim.libm import atan2
+
     to_goal = state.goal[crowd, mask] - state.position[crowd, mask]
     state.velocity[crowd, mask] = 0.0
     state.body_velocity[crowd, mask] = 0.0
     state.angular_velocity[crowd, mask] = 0.0
-    state.heading[crowd, mask] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    state.heading[crowd, mask] = atan2(to_goal[:, 1], to_goal[:, 0])
 
 
 @pytest.mark.parametrize("seed", range(5))
