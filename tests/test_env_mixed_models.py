@@ -23,6 +23,7 @@ from socialzoo.sim import (
     make_model,
     pack_obstacles,
 )
+from socialzoo.sim.libm import atan2
 from socialzoo.sim.state import wrap_angle
 
 MODELS = ("sfm", "hsfm", "hsfm_original", "orca")
@@ -130,7 +131,8 @@ def test_prepare_sets_each_agents_own_heading_convention():
     state, _ = _crowd()
     given = state.heading.copy()
     mixed.prepare(state)
-    angle = np.arctan2(state.velocity[..., 1], state.velocity[..., 0])
+    # the simulator's C-library atan2: numpy's differs in the last bit on AVX-512 hosts
+    angle = atan2(state.velocity[..., 1], state.velocity[..., 0])
     for model, mask in zip(mixed.models, mixed.masks, strict=True):
         expected = given if model.has_heading_state else angle
         np.testing.assert_array_equal(state.heading[:, mask], expected[:, mask])
