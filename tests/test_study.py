@@ -432,7 +432,8 @@ def test_jobs_in_joblib_workers_can_spawn_processes(tmp_path):
 
 
 def _synthetic_study() -> list[dict]:
-    """Episode rows of every kind the study's figures use (2 densities, 1 trial each)."""
+    """Episode rows of every kind the study's figures use (the main matrix at 3 densities,
+    the others at 2; 1 trial each)."""
     from socialzoo.metrics import METRIC_NAMES
 
     rows = []
@@ -449,7 +450,7 @@ def _synthetic_study() -> list[dict]:
     for p, ts, tm, sc, m, n in itertools.product(("cadrl", "lstm_rl", "sarl"),
                                                  ("cc", "pt", "hs"), ("orca", "sfm", "hsfm"),
                                                  ("cc", "pt"), ("orca", "sfm", "hsfm"),
-                                                 (5, 25)):
+                                                 (5, 15, 25)):
         add(p, ts, tm, sc, m, n)
     for ts, tm, sc, n in itertools.product(("cc", "pt", "hs"), ("orca", "sfm", "hsfm"),
                                            ("pet", "rc", "cn", "ccso"), (5, 25)):
@@ -478,6 +479,35 @@ def test_every_figure_draws_from_a_full_study(tmp_path, monkeypatch):
         "baselines_vs_sarl_by_model", "cross_scenario", "unseen_pet", "unseen_rc", "unseen_cn",
         "obstacles", "noise", "cross_model_normalised", "cross_model_boxes",
         *(f"density_{s}_{m}" for s in ("cc", "pt") for m in ("orca", "sfm", "hsfm"))}
+
+
+def test_figures_comparing_groups_are_matched_as_the_findings_are(tmp_path, monkeypatch):
+    """A training run only one group has (here SARL-PT-SFM beside SARL-*-HSFM) stays out of
+    the by-training-scenario curves and the unseen-scenario curves, and the title says so;
+    the full study (complete design) is drawn whole, without the note."""
+    drawn = {}
+
+    def curves(self, name, rows, x_key, x_label, title, min_x=1):
+        drawn[name] = ({(r["train_scenario"], r["train_human_model"]) for r in rows}, title)
+
+    monkeypatch.setattr(study_figures._Figures, "curves", curves)
+    monkeypatch.setattr(study_figures._Figures, "cross_model", lambda *a, **k: None)
+    monkeypatch.setattr(study_figures._Figures, "cross_model_boxes", lambda *a, **k: None)
+    monkeypatch.setattr(study_figures._Figures, "panels_by_model", lambda *a, **k: None)
+    full = _synthetic_study()
+    study_figures._Figures(full, tmp_path, pdf=False).draw_all()
+    assert "matched" not in drawn["training_scenarios"][1]
+    assert len(drawn["training_scenarios"][0]) == 9
+    sarl = [r for r in full if r["policy"] == "sarl"
+            and (r["train_human_model"] == "hsfm" or (r["train_scenario"], r[
+                "train_human_model"]) == ("pt", "sfm"))]
+    drawn.clear()
+    study_figures._Figures(sarl, tmp_path, pdf=False).draw_all()
+    settings, title = drawn["training_scenarios"]
+    assert settings == {("cc", "hsfm"), ("pt", "hsfm"), ("hs", "hsfm")}
+    assert title == "SARL by training scenario (matched: trained in CC-HSFM, HS-HSFM, PT-HSFM)"
+    assert drawn["unseen_pet"][0] == settings and "matched" in drawn["unseen_pet"][1]
+    assert drawn["cross_scenario"][0] == {("cc", "hsfm"), ("pt", "hsfm")}
 
 
 def test_cross_model_curves_are_normalised_by_the_training_model():

@@ -10,6 +10,8 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
+from socialzoo.experiments.findings.pooling import matched, training_settings
+
 log = logging.getLogger(__name__)
 
 
@@ -24,6 +26,20 @@ LABELS = {"cadrl": "CADRL", "lstm_rl": "LSTM-RL", "lstm_rl_value": "LSTM-RL (val
 
 def _label(name: str) -> str:
     return LABELS.get(name, name.upper() if len(name) <= 4 else name)
+
+
+#: The columns of a training setting and of a test setting (the cells groups are matched on).
+TRAINING = ("train_scenario", "train_human_model")
+TEST = ("scenario", "human_model", "n_humans")
+
+
+def _matched_on(rows: Sequence[Mapping], kept: Sequence[Mapping]) -> str:
+    """A title's note on a comparison matched as the findings match it
+    (:func:`~socialzoo.experiments.findings.pooling.matched`): empty when nothing was left
+    out, else the training settings the groups share."""
+    if len(kept) == len(rows):
+        return ""
+    return f" (matched: trained in {training_settings(kept) or 'none in common'})"
 
 
 def _relabel(rows: Iterable[Mapping], label: Callable[[Mapping], str]) -> list[dict]:
@@ -135,13 +151,16 @@ class _Figures:
     def draw_all(self) -> None:
         cc_pt = ("cc", "pt")
         trained = self.select(trained=True, scenario=cc_pt)
+        policies = matched(trained, "policy", (*TRAINING, *TEST))
         self.curves("policies_density",
-                    _relabel(trained, lambda r: _label(r["policy"])), "n_humans",
-                    "number of humans", "Trained policies (all training and test settings)")
+                    _relabel(policies, lambda r: _label(r["policy"])), "n_humans",
+                    "number of humans", f"Trained policies{_matched_on(trained, policies)}")
         sarl = self.select(trained=True, policy=("sarl",), scenario=cc_pt)
+        by_scenario = matched(sarl, "train_scenario", ("train_human_model", *TEST))
         self.curves("training_scenarios",
-                    _relabel(sarl, lambda r: f"SARL-{_label(r['train_scenario'])}"),
-                    "n_humans", "number of humans", "SARL by training scenario")
+                    _relabel(by_scenario, lambda r: f"SARL-{_label(r['train_scenario'])}"),
+                    "n_humans", "number of humans",
+                    f"SARL by training scenario{_matched_on(sarl, by_scenario)}")
         sarl_hs = self.select(trained=True, policy=("sarl",), scenario=cc_pt,
                               train_scenario=("hs",))
         self.curves("training_models",
@@ -164,20 +183,27 @@ class _Figures:
                             _relabel(setting, lambda r: _label(r["policy"])), "n_humans",
                             "number of humans",
                             f"{_label(scen)} scenario, {_label(model)} humans")
-        cross = [r for r in sarl if r["train_scenario"] in cc_pt]
-        if not any(r["train_scenario"] != r["scenario"] for r in cross):
-            cross = []  # the same-scenario curves alone are no cross-scenario test
-        self.curves("cross_scenario",
-                    _relabel(cross, lambda r: f"{_label(r['train_scenario'])}-on-"
-                                              f"{_label(r['scenario'])}"),
-                    "n_humans", "number of humans", "SARL across scenarios (train-on-test)")
+        cross_all = [r for r in sarl if r["train_scenario"] in cc_pt]
+        if not any(r["train_scenario"] != r["scenario"] for r in cross_all):
+            cross_all = []  # the same-scenario curves alone are no cross-scenario test
+
+        def train_on_test(r: Mapping) -> str:
+            return f"{_label(r['train_scenario'])}-on-{_label(r['scenario'])}"
+
+        cross = matched(cross_all, train_on_test, ("train_human_model", "human_model",
+                                                   "n_humans"))
+        self.curves("cross_scenario", _relabel(cross, train_on_test),
+                    "n_humans", "number of humans",
+                    f"SARL across scenarios (train-on-test){_matched_on(cross_all, cross)}")
         for scen in ("pet", "rc", "cn"):
-            unseen = self.select(trained=True, policy=("sarl",), scenario=(scen,),
-                                 model=("hsfm",))
+            unseen_all = self.select(trained=True, policy=("sarl",), scenario=(scen,),
+                                     model=("hsfm",))
+            unseen = matched(unseen_all, "train_scenario", ("train_human_model", "n_humans"))
             self.curves(f"unseen_{scen}",
                         _relabel(unseen, lambda r: f"SARL-{_label(r['train_scenario'])}"),
                         "n_humans", "number of humans",
-                        f"Unseen scenario {_label(scen)} (HSFM humans), by training scenario")
+                        f"Unseen scenario {_label(scen)} (HSFM humans), by training "
+                        f"scenario{_matched_on(unseen_all, unseen)}")
         obstacles = self.select(trained=True, policy=("sarl",), scenario=("cc", "ccso"),
                                 model=("hsfm",), train_scenario=("cc",),
                                 train_model=("hsfm",))
