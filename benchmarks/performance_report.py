@@ -307,7 +307,10 @@ def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> li
            "wall time (`checkpoints/study/`), taken while the host ran other study jobs and "
            "this project's tests, as each run's stage notes say; it also holds the 10 "
            "validation rounds of 100 episodes and the final evaluation, which the "
-           "prediction leaves out.", ""]
+           "prediction leaves out. The prediction is for the host the benchmark ran on; a "
+           "run trained on another host compares only roughly (the study's runs trained "
+           "before 2026-12-24 ran on a slower one, with a single-thread GEMM rate of 78 "
+           "against 120 GFLOP/s: `docs/reproduction/scale1.0/README.md`).", ""]
     table = []
     for name, policy, measured in cards:
         r = res.get(policy)
