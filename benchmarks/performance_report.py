@@ -177,21 +177,30 @@ def lockstep_section(ls: dict) -> list[str]:
 
 
 def variants_section(fv: dict) -> list[str]:
-    out = ["## Levers measured and not kept", "",
+    out = ["## Levers measured", "",
            "`benchmarks/forward_variants.py`: the shipped inference path against "
            "restructurings that compute the same values, 81 candidates, one thread, "
            f"interleaved; {_host(fv)}. A speed-up below 1 is slower.", ""]
     table = [[r["network"], str(r["n_humans"]), r["variant"], f"{r['ms']:.3f}",
               f"{r['speedup']:.2f}", f"{r['max_abs_diff']:.1e}"] for r in fv["rows"]]
-    return out + _table(["network", "N", "variant", "ms", "speed-up", "max abs diff"],
-                        table) + [
-        "", "*trace* is the training pass, which was also the inference path before "
-        "`SARLValueNet.infer`: at 25 humans its megabyte-sized temporaries are mapped afresh "
-        "by glibc's allocator on every call. No other SARL variant wins at 5 and 15 humans, "
-        "where most test decisions fall, and oneDNN's lead at 25 alone is not worth a second "
-        "code path through a private operator. The unrolled LSTM loses from 15 humans on: "
-        "the recurrence is N dependent steps of a small product and the gate arithmetic, "
-        "latency-bound either way.", ""]
+    out += _table(["network", "N", "variant", "ms", "speed-up", "max abs diff"], table)
+    best: dict[tuple[str, int], dict] = {}
+    for r in fv["rows"]:
+        key = (r["network"], r["n_humans"])
+        if r["variant"] != "shipped" and r["speedup"] > best.get(key, {"speedup": 1.0})["speedup"]:
+            best[key] = r
+    wins = [f"{r['variant']} for {r['network']} at {r['n_humans']} humans "
+            f"({r['speedup']:.2f}x, max abs diff {r['max_abs_diff']:.1e})"
+            for r in best.values()]
+    out += ["", "*trace* is the training pass, which was also the inference path before "
+            "`SARLValueNet.infer`: at 25 humans its megabyte-sized temporaries can be mapped "
+            "afresh by glibc's allocator on every call. *onednn* runs every linear layer "
+            "(its ReLU fused) through oneDNN's private operator instead of MKL.", "",
+            ("Faster than the shipped path on this host: " + "; ".join(wins) + ". A variant "
+             "that wins here is a candidate, not yet the shipped path: it has to win on the "
+             "hosts the study runs on and keep every decision (`decision_agreement.py`).")
+            if wins else "No variant is faster than the shipped path on this host.", ""]
+    return out
 
 
 def training_section(ts: dict) -> list[str]:
