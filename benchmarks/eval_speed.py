@@ -5,7 +5,8 @@ baselines) at 5 / 15 / 25 humans, on the study's test protocol (CC, HSFM humans,
 visible, substep 0.01 s, trials seeded 1000 + k), it measures:
 
 * ``gemm_gflops``: the host's single-thread float32 matrix-product rate (a 1024^3 matmul,
-  best of several), the ceiling any network forward can reach on this host;
+  best of several, through the faster of torch's MKL and oneDNN: both are in
+  ``gemm_gflops_by_library``), the ceiling any network forward can reach on this host;
 * ``forward_flops``: the FLOPs of one decision as actually executed (every matrix product
   torch runs while the policy picks one action, counted by
   :class:`torch.utils.flop_counter.FlopCounterMode`) and ``reference_flops``, the same
@@ -48,8 +49,8 @@ from torch.utils.flop_counter import FlopCounterMode
 from socialzoo.envs.parallel import SocialNavParallelEnv
 from socialzoo.policies import make_policy
 from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.kernel_floor import record_kernels, replay_seconds
-from socialzoo.utils.machine import StealMeter, gemm_gflops
+from socialzoo.utils.kernel_floor import FLOP_FORMULAS, record_kernels, replay_seconds
+from socialzoo.utils.machine import StealMeter, gemm_rates
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = {
@@ -102,17 +103,6 @@ class ForwardTimer:
         self.module.forward = self._forward
 
 
-def _lstm_layer_flops(input_shape, w_ih_shape, w_hh_shape, *args, out_shape=None,
-                      **kwargs) -> int:
-    """FLOPs of one fused LSTM layer (``aten.mkldnn_rnn_layer``, which torch's counter does
-    not know): input [T, B, I] (or [B, T, I]) through 4H x I and 4H x H gate products."""
-    steps_batch = input_shape[0] * input_shape[1]
-    return 2 * steps_batch * (w_ih_shape[0] * w_ih_shape[1] + w_hh_shape[0] * w_hh_shape[1])
-
-
-EXTRA_FLOP_FORMULAS = {torch.ops.aten.mkldnn_rnn_layer: _lstm_layer_flops}
-
-
 def decision_flops(policy, observation: np.ndarray, literal: bool = False) -> int:
     """FLOPs torch executes while ``policy`` picks one action (``literal``: with the
     network's textbook ``forward_reference`` in place of its fast ``forward``)."""
@@ -122,7 +112,7 @@ def decision_flops(policy, observation: np.ndarray, literal: bool = False) -> in
         fast = network.forward
         network.forward = network.forward_reference
     try:
-        counter = FlopCounterMode(display=False, custom_mapping=EXTRA_FLOP_FORMULAS)
+        counter = FlopCounterMode(display=False, custom_mapping=FLOP_FORMULAS)
         with counter:
             policy.act(observation)
         return int(counter.get_total_flops())
@@ -152,10 +142,12 @@ def measure(name: str, n_humans: int, episodes: int) -> dict:
     env = test_env(n_humans)
     policy = build_policy(name, env)
     network = getattr(policy, "network", None)
+    # warm-up first: numba compilation, caches, the product routing's one-time checks
+    # (which would otherwise be counted as the decision's FLOPs)
+    run_episodes(env, policy, [0])
     obs, _ = env.reset(seed=SEED_OFFSET)
     policy.reset(env.config, seed=SEED_OFFSET)
     flops = decision_flops(policy, obs["robot"])
-    run_episodes(env, policy, [0])  # warm-up: numba compilation, caches
     reference = decision_flops(policy, obs["robot"], literal=True)
     floor_s = replay_seconds(record_kernels(lambda: policy.act(obs["robot"])), repeats=50)
     timer = ForwardTimer(network) if isinstance(network, torch.nn.Module) else None
@@ -198,8 +190,10 @@ def main() -> None:
           f"{'ref MFLOP':>10}{'fwd ms':>8}{'floor ms':>9}{'ep ms':>9}{'overhead':>9}")
     for n in args.sizes:
         for name in args.policies:
-            gemm = gemm_gflops()  # beside each cell: load changes during the run
-            row = {**measure(name, n, args.episodes), "gemm_gflops": gemm}
+            rates = gemm_rates()  # beside each cell: load changes during the run
+            gemm = max(rates.values())
+            row = {**measure(name, n, args.episodes), "gemm_gflops": gemm,
+                   "gemm_gflops_by_library": rates}
             rate = row["forward_gflops"]
             row["forward_to_gemm"] = rate / gemm if rate else None
             rows.append(row)

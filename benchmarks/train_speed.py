@@ -60,8 +60,8 @@ from socialzoo.rl.loss import ValueLoss
 from socialzoo.rl.memory import ValueMemory
 from socialzoo.rl.optim import FlatSGD
 from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.kernel_floor import record_kernels, replay_seconds
-from socialzoo.utils.machine import StealMeter, gemm_gflops
+from socialzoo.utils.kernel_floor import FLOP_FORMULAS, record_kernels, replay_seconds
+from socialzoo.utils.machine import StealMeter, gemm_rates
 
 POLICIES = {"cadrl": 1, "sarl": 5, "lstm_rl_value": 5}  # value-based: the look-ahead trainer
 ACTOR_CRITIC = {"lstm_rl": 5}
@@ -98,7 +98,7 @@ def batch_flops(policy: str, demos) -> tuple[int, float]:
     state, value = data["state"][0], data["value"][0]
     with flush_denormals():
         loss.loss_and_grad(state, value)  # creates the .grad buffers
-        with FlopCounterMode(display=False) as counter:
+        with FlopCounterMode(display=False, custom_mapping=FLOP_FORMULAS) as counter:
             loss.loss_and_grad(state, value)
         floor_s = replay_seconds(record_kernels(lambda: loss.loss_and_grad(state, value)),
                                  repeats=100)
@@ -282,7 +282,8 @@ def main() -> None:
         start = time.perf_counter()
         demos = run_demonstrations(cfg, list(range(64)), seed=0, slots=32)
         demo_s = (time.perf_counter() - start) / len(demos)
-        gemm = gemm_gflops()  # beside the batches: the load changes during the run
+        rates = gemm_rates()  # beside the batches: the load changes during the run
+        gemm = max(rates.values())
         update_s, update_cpu_s = bench_updates(policy, demos, args.updates)
         autograd_s, _ = bench_updates(policy, demos, args.updates, mode="autograd")
         plain_s, _ = bench_updates(policy, demos, args.updates, mode="plain")
@@ -298,7 +299,8 @@ def main() -> None:
             "cpu_ms_per_update": 1e3 * update_cpu_s,
             "ms_per_update_autograd": 1e3 * autograd_s,
             "ms_per_update_plain_pytorch": 1e3 * plain_s,
-            "gemm_gflops": gemm, "batch_mflop": flops / 1e6,
+            "gemm_gflops": gemm, "gemm_gflops_by_library": rates,
+            "batch_mflop": flops / 1e6,
             "batch_gflops": flops / update_s / 1e9,
             "batch_gemm_fraction": flops / update_s / 1e9 / gemm,
             "floor_ms_per_update": 1e3 * floor_s,

@@ -57,3 +57,26 @@ def test_inference_mode_sees_linear_and_lstm_whole():
         calls = record_kernels(lambda: (net(torch.randn(5, 3)), lstm(torch.randn(2, 5, 3))))
         assert [c.name for c in calls] == ["aten::linear", "aten::lstm.input"]
         assert replay_seconds(calls, repeats=2) > 0.0
+
+
+@pytest.mark.skipif(not hasattr(torch.ops.mkldnn, "_linear_pointwise")
+                    or not torch.backends.mkldnn.is_available(), reason="no oneDNN")
+def test_onednn_linear_is_recorded_replayed_and_counted():
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from socialzoo.utils.kernel_floor import FLOP_FORMULAS
+
+    x, w, b = torch.randn(6, 4), torch.randn(3, 4), torch.randn(3)
+
+    def fn():
+        return torch.ops.mkldnn._linear_pointwise(x, w, b, "relu", [], "")
+
+    calls = record_kernels(fn)
+    assert [c.name for c in calls] == ["mkldnn::_linear_pointwise"]
+    assert replay_seconds(calls, repeats=2) > 0.0
+    with FlopCounterMode(display=False, custom_mapping=FLOP_FORMULAS) as counter:
+        fn()
+    assert counter.get_total_flops() == 2 * 6 * 4 * 3
+    with FlopCounterMode(display=False) as plain:  # what the formula adds
+        fn()
+    assert plain.get_total_flops() == 0

@@ -39,3 +39,13 @@ def test_gemm_rate_is_positive_and_bad_sizes_are_refused():
         machine.gemm_gflops(size=0)
     with pytest.raises(ValueError, match="size and repeats"):
         machine.gemm_gflops(repeats=0)
+
+
+def test_gemm_rates_name_each_library_and_gemm_is_their_best(monkeypatch):
+    with pytest.raises(ValueError, match="size"):
+        machine.gemm_rates(size=0)
+    rates = machine.gemm_rates(size=64, repeats=2)
+    assert "aten" in rates and all(r > 0.0 for r in rates.values())
+    monkeypatch.setattr(machine, "gemm_rates",
+                        lambda size=1024, repeats=5: {"aten": 3.0, "onednn": 7.0})
+    assert machine.gemm_gflops() == 7.0

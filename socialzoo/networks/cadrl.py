@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from socialzoo.networks import products
 from socialzoo.networks.joint_state import JOINT_STATE_DIM
 from socialzoo.networks.registry import register_network
 
@@ -44,5 +45,19 @@ class CADRLValueNet(nn.Module):
         self.value_network = mlp(JOINT_STATE_DIM, dims)
 
     def forward(self, states: torch.Tensor) -> torch.Tensor:
-        """states [..., N, 13] (N >= 1) -> values [..., 1]."""
-        return self.value_network(states).amin(dim=-2)
+        """states [..., N, 13] (N >= 1) -> values [..., 1].
+
+        Without autograd (action selection, target values) the layers run through
+        :mod:`socialzoo.networks.products` on flat [rows, 13] matrices (the same values).
+        """
+        if torch.is_grad_enabled() or states.dim() < 2:
+            return self.value_network(states).amin(dim=-2)
+        linears = self.__dict__.get("_linears")
+        if linears is None:
+            linears = self.__dict__["_linears"] = [
+                m for m in self.value_network if isinstance(m, nn.Linear)
+            ]
+        a = states.reshape(-1, states.shape[-1])
+        for i, layer in enumerate(linears):
+            a = products.linear(a, layer.weight, layer.bias, relu=i < len(linears) - 1)
+        return a.view(*states.shape[:-1], 1).amin(dim=-2)

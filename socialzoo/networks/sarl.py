@@ -32,6 +32,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from socialzoo.networks import products
 from socialzoo.networks.cadrl import mlp
 from socialzoo.networks.joint_state import JOINT_STATE_DIM, ROBOT_STATE_DIM
 from socialzoo.networks.registry import register_network
@@ -166,36 +167,36 @@ class SARLValueNet(nn.Module):
         attention, mlp3 = self._linears("attention"), self._linears("mlp3")
         a = states.reshape(rows, f)
         for layer in mlp1:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
         e = a
         first2, att0, last = mlp2[0], attention[0], attention[-1]
         h2, a1 = first2.out_features, att0.out_features
         stacked, stacked_bias = self._stacked()
-        z = torch.addmm(stacked_bias, e, stacked.t())  # [r pre-activation | W_e e_i]
+        z = products.linear(e, stacked, stacked_bias)  # [r pre-activation | W_e e_i]
         r = z[:, :h2].clamp_min_(0)
         for layer in mlp2[1:-1]:  # any further per-human layers (none by default)
-            r = torch.addmm(layer.bias, r, layer.weight.t()).clamp_min_(0)
-        glob = torch.addmm(
-            att0.bias, e.view(b, n, -1).mean(dim=1), att0.weight[:, self.embed_dim :].t()
+            r = products.linear(r, layer.weight, layer.bias, relu=True)
+        glob = products.linear(
+            e.view(b, n, -1).mean(dim=1), att0.weight[:, self.embed_dim :], att0.bias
         )
         att = z[:, h2:].view(b, n, a1)
         att += glob.unsqueeze(1)
         a = att.clamp_min_(0).view(rows, a1)
         for layer in attention[1:-1]:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
-        scores = torch.addmm(last.bias, a, last.weight.t()).view(b, n)
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
+        scores = products.linear(a, last.weight, last.bias).view(b, n)
         alpha = torch.softmax(scores, dim=1)
         pooled = torch.bmm(alpha.unsqueeze(1), r.view(b, n, -1)).squeeze(1)
         a = torch.cat(
             [
                 states[:, 0, :ROBOT_STATE_DIM],
-                torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t()),
+                products.linear(pooled, mlp2[-1].weight, mlp2[-1].bias),
             ],
             dim=1,
         )
         for layer in mlp3[:-1]:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
-        return torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t()), alpha
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
+        return products.linear(a, mlp3[-1].weight, mlp3[-1].bias), alpha
 
     def _stacked(self) -> tuple[torch.Tensor, torch.Tensor]:
         """[mlp2's first weight; attention W_e] and [its bias; 0] (rebuilt per call: the
@@ -217,7 +218,7 @@ class SARLValueNet(nn.Module):
         inputs = [x]
         a = x
         for layer in mlp1:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
             inputs.append(a)
         e = inputs.pop()
         first2, hidden = mlp2[0], mlp2[1:-1]
@@ -225,28 +226,28 @@ class SARLValueNet(nn.Module):
         h2, a1 = first2.out_features, att0.out_features
         w_glob = att0.weight[:, self.embed_dim :]
         stacked = self._stacked()[0]
-        z = torch.mm(e, stacked.t())
+        z = products.linear(e, stacked)
         r = (z[:, :h2] + first2.bias).clamp_min_(0)
         for layer in hidden:  # any further per-human layers (none by default)
-            r = torch.addmm(layer.bias, r, layer.weight.t()).clamp_min_(0)
+            r = products.linear(r, layer.weight, layer.bias, relu=True)
         e_mean = e.view(b, n, -1).mean(dim=1)
-        glob = torch.addmm(att0.bias, e_mean, w_glob.t())
+        glob = products.linear(e_mean, w_glob, att0.bias)
         a = (z[:, h2:].view(b, n, a1) + glob.unsqueeze(1)).clamp_min_(0).view(rows, a1)
         att_inputs = [a]
         for layer in attention[1:-1]:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
             att_inputs.append(a)
-        scores = torch.addmm(attention[-1].bias, a, attention[-1].weight.t()).view(b, n)
+        scores = products.linear(a, attention[-1].weight, attention[-1].bias).view(b, n)
         alpha = torch.softmax(scores, dim=1)
         r3 = r.view(b, n, -1)
         pooled = torch.bmm(alpha.unsqueeze(1), r3).squeeze(1)
-        h = torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t())
+        h = products.linear(pooled, mlp2[-1].weight, mlp2[-1].bias)
         a = torch.cat([states[:, 0, :ROBOT_STATE_DIM], h], dim=1)
         m_inputs = [a]
         for layer in mlp3[:-1]:
-            a = torch.addmm(layer.bias, a, layer.weight.t()).clamp_min_(0)
+            a = products.linear(a, layer.weight, layer.bias, relu=True)
             m_inputs.append(a)
-        value = torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t())
+        value = products.linear(a, mlp3[-1].weight, mlp3[-1].bias)
         return SARLTrace(
             inputs, e, stacked, w_glob, r3, e_mean, att_inputs, alpha, pooled, m_inputs, value
         )

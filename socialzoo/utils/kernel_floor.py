@@ -7,8 +7,9 @@ measures the floor a given pass can reach without changing its shapes:
 
 * :func:`record_kernels` runs a function once and records every compute kernel torch
   executes (matrix products: ``mm``, ``addmm``, ``bmm``, ``addmv`` and their in-place
-  forms, ``linear`` and ``matmul`` where torch runs them whole; the fused LSTM), with each
-  argument's shape and strides;
+  forms, ``linear`` and ``matmul`` where torch runs them whole, oneDNN's linear layer
+  (:mod:`socialzoo.networks.products`); the fused LSTM), with each argument's shape and
+  strides;
 * :func:`replay_seconds` replays the recorded kernels back to back on fresh random
   tensors of the same shapes and strides (transposed views stay transposed) and returns
   the best wall time of one replay.
@@ -36,6 +37,31 @@ KERNELS = frozenset({
     _aten.linear.default, _aten.matmul.default,  # seen whole under no_grad / inference
     _aten.lstm.input, _aten.mkldnn_rnn_layer.default,
 })
+if hasattr(torch.ops.mkldnn, "_linear_pointwise"):
+    KERNELS = KERNELS | {torch.ops.mkldnn._linear_pointwise.default}
+
+
+def _lstm_layer_flops(input_shape, w_ih_shape, w_hh_shape, *args, out_shape=None,
+                      **kwargs) -> int:
+    """One fused LSTM layer (``aten.mkldnn_rnn_layer``): input [T, B, I] (or [B, T, I])
+    through 4H x I and 4H x H gate products."""
+    steps_batch = input_shape[0] * input_shape[1]
+    return 2 * steps_batch * (w_ih_shape[0] * w_ih_shape[1] + w_hh_shape[0] * w_hh_shape[1])
+
+
+def _onednn_linear_flops(x_shape, w_shape, *args, out_shape=None, **kwargs) -> int:
+    """oneDNN's linear layer (``mkldnn._linear_pointwise``): x [..., in] by weight [out, in]."""
+    rows = 1
+    for size in x_shape[:-1]:
+        rows *= size
+    return 2 * rows * w_shape[0] * w_shape[1]
+
+
+#: FLOP formulas for the kernels torch's :class:`~torch.utils.flop_counter.FlopCounterMode`
+#: does not know (pass as its ``custom_mapping``)
+FLOP_FORMULAS = {torch.ops.aten.mkldnn_rnn_layer: _lstm_layer_flops}
+if hasattr(torch.ops.mkldnn, "_linear_pointwise"):
+    FLOP_FORMULAS[torch.ops.mkldnn._linear_pointwise] = _onednn_linear_flops
 
 
 @dataclass(frozen=True)

@@ -47,23 +47,40 @@ class StealMeter:
         return delta["steal"] / total if total > 0 else 0.0
 
 
-def gemm_gflops(size: int = 1024, repeats: int = 5) -> float:
-    """The host's float32 matrix-product rate (GFLOP/s): the best of ``repeats`` products
-    of two ``size`` x ``size`` matrices on torch's current thread count (benchmarks set 1).
-
-    The ceiling a network forward or optimizer batch can reach here: benchmarks report
-    their rates as ratios to it, which compare across hosts where minutes do not.
-    """
+def gemm_rates(size: int = 1024, repeats: int = 5) -> dict[str, float]:
+    """The host's float32 matrix-product rate (GFLOP/s) through each of torch's CPU
+    libraries: ``"aten"`` (``torch.mm``: MKL or OpenBLAS) and, where torch has it,
+    ``"onednn"`` (its JIT kernels, ``mkldnn._linear_pointwise``). Each is the best of
+    ``repeats`` products of two ``size`` x ``size`` matrices on torch's current thread
+    count (benchmarks set 1). The libraries differ by host: on a 2-core AMD EPYC with
+    AVX-512 oneDNN ran about twice MKL's rate."""
     import torch
 
     if size < 1 or repeats < 1:
         raise ValueError(f"size and repeats must be >= 1, got {size!r}, {repeats!r}")
     a, b = torch.randn(size, size), torch.randn(size, size)
     out = torch.empty(size, size)
-    torch.mm(a, b, out=out)  # warm up
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        torch.mm(a, b, out=out)
-        best = min(best, time.perf_counter() - start)
-    return 2.0 * size**3 / best / 1e9
+    fns = {"aten": lambda: torch.mm(a, b, out=out)}
+    if torch.backends.mkldnn.is_available():
+        fns["onednn"] = lambda: torch.ops.mkldnn._linear_pointwise(a, b, None, "none", [], "")
+    rates = {}
+    with torch.no_grad():
+        for name, fn in fns.items():
+            fn()  # warm up
+            best = float("inf")
+            for _ in range(repeats):
+                start = time.perf_counter()
+                fn()
+                best = min(best, time.perf_counter() - start)
+            rates[name] = 2.0 * size**3 / best / 1e9
+    return rates
+
+
+def gemm_gflops(size: int = 1024, repeats: int = 5) -> float:
+    """The host's float32 matrix-product rate (GFLOP/s): the best of its libraries'
+    (:func:`gemm_rates`).
+
+    The ceiling a network forward or optimizer batch can reach here: benchmarks report
+    their rates as ratios to it, which compare across hosts where minutes do not.
+    """
+    return max(gemm_rates(size, repeats).values())
