@@ -4,11 +4,12 @@ The look-ahead scores 81 candidate states of N humans per decision. This times, 
 thread and interleaved (each repeat runs every variant once, best repeat kept), the
 shipped evaluation against restructurings that compute the same values:
 
-* SARL (``SARLValueNet.infer``, the shipped inference path) against
+* SARL (``SARLValueNet.infer``, the shipped inference path, its products routed by
+  :mod:`socialzoo.networks.products` in its default "auto" mode) against
+  - ``aten``: the same path with every product on torch's own library (MKL's ``addmm``
+    and ``clamp_min_``): the shipped path before the routing (its values are identical);
   - ``trace``: the training pass that keeps its intermediates (the inference path
     until ``infer`` replaced it; more large temporaries);
-  - ``onednn``: every linear layer (with its ReLU fused) through oneDNN's
-    ``mkldnn._linear_pointwise`` instead of MKL's ``addmm`` + ``clamp_min_``;
   - ``chunked``: the 81 candidates in 3 passes of 27 (a smaller working set per pass);
 * LSTM-RL (``nn.LSTM``, which runs oneDNN's fused RNN layer) against ``unrolled``: the
   input projection of all N steps as one matrix product, then N steps of one recurrent
@@ -32,7 +33,7 @@ from pathlib import Path
 
 import torch
 
-from socialzoo.networks.joint_state import ROBOT_STATE_DIM
+from socialzoo.networks import products
 from socialzoo.networks.lstm_rl import LSTMRLValueNet
 from socialzoo.networks.sarl import SARLValueNet
 from socialzoo.utils.io import atomic_write_text
@@ -42,35 +43,13 @@ ROOT = Path(__file__).resolve().parents[1]
 ACTIONS = 81
 
 
-def sarl_onednn(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
-    """SARL's fast evaluation with oneDNN linear layers (ReLU fused where there is one)."""
-    linear = torch.ops.mkldnn._linear_pointwise
-    b, n, f = states.shape
-    rows = b * n
-    mlp1, mlp2 = net._linears("mlp1"), net._linears("mlp2")
-    attention, mlp3 = net._linears("attention"), net._linears("mlp3")
-    a = states.reshape(rows, f)
-    for layer in mlp1:
-        a = linear(a, layer.weight, layer.bias, "relu", [], "")
-    e = a
-    first2, att0 = mlp2[0], attention[0]
-    h2, a1 = first2.out_features, att0.out_features
-    stacked = torch.cat([first2.weight, att0.weight[:, : net.embed_dim]], dim=0)
-    z = linear(e, stacked, None, "none", [], "")
-    r = (z[:, :h2] + first2.bias).clamp_min_(0)
-    glob = torch.addmm(att0.bias, e.view(b, n, -1).mean(dim=1),
-                       att0.weight[:, net.embed_dim :].t())
-    a = (z[:, h2:].view(b, n, a1) + glob.unsqueeze(1)).clamp_min_(0).view(rows, a1)
-    for layer in attention[1:-1]:
-        a = linear(a, layer.weight, layer.bias, "relu", [], "")
-    scores = torch.addmm(attention[-1].bias, a, attention[-1].weight.t()).view(b, n)
-    alpha = torch.softmax(scores, dim=1)
-    pooled = torch.bmm(alpha.unsqueeze(1), r.view(b, n, -1)).squeeze(1)
-    h = torch.addmm(mlp2[-1].bias, pooled, mlp2[-1].weight.t())
-    a = torch.cat([states[:, 0, :ROBOT_STATE_DIM], h], dim=1)
-    for layer in mlp3[:-1]:
-        a = linear(a, layer.weight, layer.bias, "relu", [], "")
-    return torch.addmm(mlp3[-1].bias, a, mlp3[-1].weight.t())
+def sarl_aten(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
+    """The shipped evaluation with every product on torch's own library (MKL)."""
+    products.set_products("aten")
+    try:
+        return net.infer(states)[0]
+    finally:
+        products.set_products("auto")
 
 
 def sarl_chunked(net: SARLValueNet, states: torch.Tensor, chunk: int = 27) -> torch.Tensor:
@@ -132,7 +111,6 @@ def main() -> None:
     sarl, lstm_rl = SARLValueNet().eval(), LSTMRLValueNet().eval()
     lstm = lstm_rl.trunk.lstm
     generator = torch.Generator().manual_seed(0)
-    has_onednn = torch.backends.mkldnn.is_available()
     rows = []
     print(f"{'network':8s} {'N':>3s} {'variant':9s} {'ms':>7s} {'speed-up':>8s} "
           f"{'max |diff|':>10s}")
@@ -140,10 +118,9 @@ def main() -> None:
         for n in args.sizes:
             states = candidates(n, generator)
             sarl_fns = {"shipped": lambda s=states: sarl.infer(s)[0],
+                        "aten": lambda s=states: sarl_aten(sarl, s),
                         "trace": lambda s=states: sarl.trace(s).value,
                         "chunked": lambda s=states: sarl_chunked(sarl, s)}
-            if has_onednn:
-                sarl_fns["onednn"] = lambda s=states: sarl_onednn(sarl, s)
             lstm_fns = {"shipped": lambda s=states: lstm(s)[1][0][-1],
                         "unrolled": lambda s=states: lstm_unrolled(lstm, s)}
             for network, fns in (("sarl", sarl_fns), ("lstm_rl", lstm_fns)):
@@ -159,7 +136,8 @@ def main() -> None:
                           f"{row['speedup']:8.2f} {row['max_abs_diff']:10.1e}")
     payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                            "torch": torch.__version__, "torch_threads": 1,
-                           "gemm_gflops": gemm_gflops(), "load_average": os.getloadavg(),
+                           "gemm_gflops": gemm_gflops(), "products": products.products_mode(),
+                           "load_average": os.getloadavg(),
                            "cpu_steal_fraction": steal.fraction()},
                "rows": rows}
     atomic_write_text(args.json, json.dumps(payload, indent=2))

@@ -85,6 +85,22 @@ def _host(payload: dict) -> str:
             f"CPU stolen {0.0 if steal is None else steal:.1%}")
 
 
+LIBRARY_NAMES = {"aten": "MKL (torch.mm)", "onednn": "oneDNN"}
+
+
+def _gemm_sentence(rows) -> str:
+    """What *GEMM* means, with each library's measured range (empty for older results)."""
+    libraries = [r["gemm_gflops_by_library"] for r in rows if "gemm_gflops_by_library" in r]
+    if not libraries:
+        return ""
+    spans = ", ".join(
+        f"{LIBRARY_NAMES.get(n, n)} {min(x[n] for x in libraries):.0f}–"
+        f"{max(x[n] for x in libraries):.0f}" for n in sorted(libraries[0]))
+    return (" *GEMM* is the host's single-thread float32 rate on a 1024³ product through "
+            f"the faster of torch's CPU libraries, measured beside each cell: here {spans} "
+            "GFLOP/s.")
+
+
 def _ratio(value: float | None, over: float = 1.0) -> str:
     return "–" if value is None else f"{value / over:.2f}"
 
@@ -102,6 +118,7 @@ def evaluation_section(ev: dict) -> list[str]:
            "(`socialzoo.utils.kernel_floor`): *kernels / GEMM* is the rate those shapes "
            "allow, the ceiling of the forward without changing them, and *kernels / "
            "forward* the share of the forward they take.", ""]
+    out[-2] += _gemm_sentence(rows)
     table = []
     for r in rows:
         learned = r["forward_flops"] > 0
@@ -194,8 +211,10 @@ def variants_section(fv: dict) -> list[str]:
             for r in best.values()]
     out += ["", "*trace* is the training pass, which was also the inference path before "
             "`SARLValueNet.infer`: at 25 humans its megabyte-sized temporaries can be mapped "
-            "afresh by glibc's allocator on every call. *onednn* runs every linear layer "
-            "(its ReLU fused) through oneDNN's private operator instead of MKL.", "",
+            "afresh by glibc's allocator on every call. *aten* runs every product on "
+            "torch's own library (MKL), as the shipped path did before "
+            "`socialzoo.networks.products` routed each product to oneDNN where oneDNN is "
+            "faster on the host and gives the identical result.", "",
             ("Faster than the shipped path on this host: " + "; ".join(wins) + ". A variant "
              "that wins here is a candidate, not yet the shipped path: it has to win on the "
              "hosts the study runs on and keep every decision (`decision_agreement.py`).")
@@ -211,7 +230,7 @@ def training_section(ts: dict) -> list[str]:
            "loop (SARL: the hand-written gradient of `socialzoo.rl.fused`), *autograd* the "
            "same loop with autograd's gradient, *textbook* the literal network with autograd "
            "and `torch.optim.SGD`. The batch's FLOPs count the forward and backward matrix "
-           "products as executed.", ""]
+           "products as executed." + _gemm_sentence(list(res.values())), ""]
     table = []
     for policy, r in res.items():
         if "ms_per_update" not in r:
