@@ -85,6 +85,7 @@ def _host(payload: dict) -> str:
             f"CPU stolen {0.0 if steal is None else steal:.1%}")
 
 
+WIN_SPEEDUP = 1.05  # a variant "wins" only beyond timing noise
 LIBRARY_NAMES = {"aten": "MKL (torch.mm)", "onednn": "oneDNN"}
 
 
@@ -204,7 +205,8 @@ def variants_section(fv: dict) -> list[str]:
     best: dict[tuple[str, int], dict] = {}
     for r in fv["rows"]:
         key = (r["network"], r["n_humans"])
-        if r["variant"] != "shipped" and r["speedup"] > best.get(key, {"speedup": 1.0})["speedup"]:
+        if r["variant"] != "shipped" and r["speedup"] > best.get(
+                key, {"speedup": WIN_SPEEDUP})["speedup"]:
             best[key] = r
     wins = [f"{r['variant']} for {r['network']} at {r['n_humans']} humans "
             f"({r['speedup']:.2f}x, max abs diff {r['max_abs_diff']:.1e})"
@@ -215,10 +217,12 @@ def variants_section(fv: dict) -> list[str]:
             "torch's own library (MKL), as the shipped path did before "
             "`socialzoo.networks.products` routed each product to oneDNN where oneDNN is "
             "faster on the host and gives the identical result.", "",
-            ("Faster than the shipped path on this host: " + "; ".join(wins) + ". A variant "
+            (f"Faster than the shipped path by over {WIN_SPEEDUP - 1:.0%} on this host: "
+             + "; ".join(wins) + ". A variant "
              "that wins here is a candidate, not yet the shipped path: it has to win on the "
              "hosts the study runs on and keep every decision (`decision_agreement.py`).")
-            if wins else "No variant is faster than the shipped path on this host.", ""]
+            if wins else f"No variant is faster than the shipped path by over "
+            f"{WIN_SPEEDUP - 1:.0%} on this host.", ""]
     return out
 
 
@@ -337,7 +341,7 @@ def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> li
            "validation rounds of 100 episodes and the final evaluation, which the "
            "prediction leaves out. The prediction is for the host the benchmark ran on; a "
            "run trained on another host compares only roughly (the study's runs trained "
-           "before 2026-12-24 ran on a slower one, with a single-thread GEMM rate of 78 "
+           "before 2026-12-24 ran on a slower one, with MKL's single-thread GEMM rate at 78 "
            "against 120 GFLOP/s: `docs/reproduction/scale1.0/README.md`).", ""]
     table = []
     for name, policy, measured in cards:

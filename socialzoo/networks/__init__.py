@@ -6,7 +6,9 @@
 * :mod:`~socialzoo.networks.crowd_actor` — the learned crowd's shared actor;
 * :mod:`~socialzoo.networks.checkpoint` — the checkpoint format (save, verify, load) and
   :mod:`~socialzoo.networks.registry` — the network kinds a checkpoint can name;
-* :mod:`~socialzoo.networks.numerics` — flushing float32 denormals.
+* :mod:`~socialzoo.networks.numerics` — flushing float32 denormals;
+* :mod:`~socialzoo.networks.products` — which library (MKL or oneDNN) runs each small
+  matrix product of the hot paths, with identical results.
 
 Importing the package registers every network kind.
 """
