@@ -139,6 +139,18 @@ def test_documents_need_their_generated_blocks(tmp_path):
         study.replace_block(page.read_text(), "findings", "x\n")
 
 
+def test_a_document_keeps_its_own_reports_blocks(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("<!-- generated: run from docs/full by `x`; do not edit -->\nfull\n"
+                    "<!-- end: run -->\n")
+    with pytest.raises(ValueError, match="generated from docs/full, not from docs/small"):
+        study.update_documents([page], {"run": "small\n"}, "from docs/small by `x`")
+    assert "full" in page.read_text()
+    # the same report, or a merge that names it, may rewrite it
+    study.update_documents([page], {"run": "merged\n"}, "from docs/full, runs/new by `x`")
+    assert "merged" in page.read_text()
+
+
 
 def test_training_tables_of_an_earlier_report_join_a_rerun_of_the_tests(tmp_path):
     """Test blocks rerun against shipped policies: the trainings come from the committed

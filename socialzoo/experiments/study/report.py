@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -164,6 +165,25 @@ def replace_block(text: str, name: str, body: str, source: str = "") -> str:
     return head + body + text[j:]
 
 
+_SOURCE = re.compile(r"from (.+?) by ")
+
+
+def _check_block_source(path: Path, text: str, name: str, source: str) -> None:
+    """ValueError if the block ``name`` of ``text`` says it was generated from reports
+    none of which ``source`` names: a document holds one report's blocks, and another
+    report's must not overwrite them (e.g. the 5 % study's findings over the full study's)."""
+    marker = text[text.find(f"<!-- generated: {name}"):]
+    marker = marker[:marker.find("-->")]
+    old, new = _SOURCE.search(marker), _SOURCE.search(source)
+    if old is None or new is None:
+        return
+    before, now = set(old.group(1).split(", ")), set(new.group(1).split(", "))
+    if not before & now:
+        raise ValueError(
+            f"{path}: its {name!r} block is generated from {old.group(1)}, not from "
+            f"{new.group(1)}; pass this report's own documents to --docs")
+
+
 def update_documents(paths: Sequence[str | os.PathLike], blocks: Mapping[str, str],
                      source: str = "") -> list[Path]:
     """Rewrite the generated blocks (:func:`generated_blocks`) that each Markdown file in
@@ -177,6 +197,7 @@ def update_documents(paths: Sequence[str | os.PathLike], blocks: Mapping[str, st
         if not found:
             raise ValueError(f"{path} has no generated block ({', '.join(blocks)})")
         for name in found:
+            _check_block_source(path, text, name, source)
             text = replace_block(text, name, blocks[name], source)
         if text != original:
             atomic_write_text(path, text)
