@@ -3,8 +3,12 @@ bit-identical to aten, so every value equals plain PyTorch's."""
 
 from __future__ import annotations
 
+import contextlib
+
+import hypothesis.strategies as st
 import pytest
 import torch
+from hypothesis import given, settings
 
 from socialzoo.networks import products
 from socialzoo.networks.cadrl import CADRLValueNet
@@ -134,3 +138,34 @@ def test_other_dtypes_stay_on_aten(monkeypatch):
     products.set_products("onednn")
     x, w = torch.randn(4, 3, dtype=torch.float64), torch.randn(2, 3, dtype=torch.float64)
     assert torch.equal(products.linear(x, w), x @ w.t())
+
+
+@needs_onednn
+@settings(max_examples=40, deadline=None)
+@given(rows=st.integers(1, 300), inner=st.integers(1, 160), out=st.integers(1, 160),
+       bias=st.booleans(), relu=st.booleans(), seed=st.integers(0, 2**16))
+def test_every_routed_product_equals_aten(rows, inner, out, bias, relu, seed):
+    """Whatever the shapes, "auto" returns aten's result bit for bit (first call and later)."""
+    generator = torch.Generator().manual_seed(seed)
+    x = torch.randn(rows, inner, generator=generator)
+    w = torch.randn(out, inner, generator=generator)
+    b = torch.randn(out, generator=generator) if bias else None
+    reference = torch.mm(x, w.t()) if b is None else torch.addmm(b, x, w.t())
+    if relu:
+        reference = reference.clamp_min(0)
+    with _routing("auto", faster=True):
+        for _ in range(2):
+            assert torch.equal(products.linear(x, w, b, relu=relu), reference)
+            assert torch.equal(products.mm(x, w.t()), torch.mm(x, w.t()))
+
+
+@contextlib.contextmanager
+def _routing(mode: str, faster: bool):
+    """``mode`` with a fresh decision cache and oneDNN taken as faster (or not)."""
+    saved = (products._mode, products._verified, products.onednn_faster)
+    products._mode, products._verified = mode, {}
+    products.onednn_faster = lambda: faster
+    try:
+        yield
+    finally:
+        products._mode, products._verified, products.onednn_faster = saved
