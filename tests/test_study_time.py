@@ -43,12 +43,13 @@ def test_prediction_by_hand():
              JobCost("test", "cadrl", 5, 3), JobCost("train", "cadrl", 1, 0)]
     p = predict(costs, EVAL, TRAIN)
     assert p.test_s == pytest.approx(201.0) and p.train_s == pytest.approx(5400.0)
-    assert p.wall_s == pytest.approx(100.5 + 1800.0 + 1800.0)
+    # two at once, yet a job is never split: the longest job bounds each kind's wall time
+    assert p.wall_s == pytest.approx(200.0 + 1800.0 + 3600.0)
     assert p.test_episodes == 113 and p.train_jobs == 2  # cadrl's finished run is not left
     assert p.unknown == ["test episodes of cadrl"]
     text = describe(p, ["a.json"])
     assert text.startswith("predicted wall time of what is left (less what has no measured "
-                           "rate): 1.0 h with the study's jobs")
+                           "rate): 1.6 h with the study's jobs")
     assert "not counted (no measured rate): test episodes of cadrl" in text
 
 
@@ -62,13 +63,20 @@ CONCURRENCY = {"training": {"1x1": {"jobs": 1, "threads": 1, "rl_episodes_per_ho
 def test_measured_concurrency_replaces_the_linear_speedup():
     assert concurrency_speedups(CONCURRENCY) == {"train": {1: 1.0, 2: 1.5},
                                                  "test": {1: 1.0, 2: 2.0}}
-    costs = [JobCost("train", "sarl", 5, 10000, parallel=2),  # 60 min each, 1.5x for two
-             JobCost("train", "sarl", 5, 10000, parallel=3),  # three at once: not measured
-             JobCost("test", "sarl", 5, 100, parallel=2)]     # 100 x 1 s, 2x for two
+    costs = [*[JobCost("train", "sarl", 5, 10000, parallel=2)] * 4,  # 60 min each, 1.5x
+             *[JobCost("train", "sarl", 5, 10000, parallel=3)] * 6,  # three: not measured
+             *[JobCost("test", "sarl", 5, 100, parallel=2)] * 3]     # 100 x 1 s, 2x for two
     p = predict(costs, EVAL, TRAIN, CONCURRENCY)
-    assert p.train_s == pytest.approx(7200.0) and p.test_s == pytest.approx(100.0)
-    assert p.wall_s == pytest.approx(3600.0 / 1.5 + 3600.0 / 3 + 50.0)
-    assert predict(costs, EVAL, TRAIN).wall_s == pytest.approx(1800.0 + 1200.0 + 50.0)
+    assert p.train_s == pytest.approx(36000.0) and p.test_s == pytest.approx(300.0)
+    assert p.wall_s == pytest.approx(4 * 3600.0 / 1.5 + 6 * 3600.0 / 3 + 300.0 / 2)
+    assert predict(costs, EVAL, TRAIN).wall_s == pytest.approx(7200.0 + 7200.0 + 150.0)
+
+
+def test_a_single_job_takes_its_own_time_whatever_the_jobs_at_once():
+    one = [JobCost("train", "sarl", 5, 10000, parallel=2)]  # 60 min
+    assert predict(one, EVAL, TRAIN, CONCURRENCY).wall_s == pytest.approx(3600.0)
+    two = one * 2  # two at once at 1.5x: 80 min, not 2 x 60 and not 60
+    assert predict(two, EVAL, TRAIN, CONCURRENCY).wall_s == pytest.approx(4800.0)
     bad = {"training": {"1x1": {"jobs": 1, "threads": 1, "rl_episodes_per_hour": 0.0}}}
     with pytest.raises(ValueError, match="no positive rl_episodes_per_hour"):
         concurrency_speedups(bad)

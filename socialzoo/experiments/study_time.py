@@ -12,12 +12,14 @@ the host's own, measured by the repository's benchmarks:
   imitation + RL parts), scaled by the run's share of the reference schedule's RL
   episodes (the ``scale`` knob scales every episode count alike).
 
-A job already under way counts for the part it has left. Each job's time is divided by
-the speed-up of running its block's jobs at once (``study.jobs``: one test and one
-training per core by default): ``benchmarks/concurrency.py`` measures it on the host (K
-concurrent jobs' summed throughput over one job's; two SARL trainings on two cores
-measured 1.5x, not 2x, since a training run is a learner and a collector process); where
-it was not measured for K jobs, K is assumed (every job has the cores it is given).
+A job already under way counts for the part it has left. Jobs of one kind that run K at
+once (``study.jobs``: one test and one training per core by default) take their summed
+time divided by the speed-up of K at once: ``benchmarks/concurrency.py`` measures it on
+the host (K concurrent jobs' summed throughput over one job's; two SARL trainings on two
+cores measured 1.5x, not 2x, since a training run is a learner and a collector process);
+where it was not measured for K jobs, K is assumed (every job has the cores it is given).
+A job is never split, so the wall time is at least the longest job's own time: one
+training left takes its whole run, whatever ``study.jobs`` says.
 Scenario, success and timeouts change
 an episode's length (a timeout runs 50 s where a success takes ~20 s): the prediction is
 an estimate for planning, stated with the rates it used, never a measured figure.
@@ -144,25 +146,24 @@ def interpolate(points: Sequence[tuple[int, float]], n: int) -> float:
 def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
             train_speed: Mapping | None, concurrency: Mapping | None = None) -> Prediction:
     """The serial seconds the ``costs`` take at the measured rates, and the wall seconds
-    with each block's jobs at once (at the measured speed-up where ``concurrency`` has
-    one for that many jobs, linear otherwise)."""
+    with each kind's jobs K at once: their summed time over the speed-up of K at once
+    (measured where ``concurrency`` has it for K jobs, K otherwise), but no less than the
+    longest job's own time."""
     episodes = episode_rates(eval_speed) if eval_speed else {}
     trainings = training_rates(train_speed) if train_speed else {}
     speedups = concurrency_speedups(concurrency) if concurrency else {"train": {}, "test": {}}
 
-    def at_once(cost: JobCost) -> float:
-        return speedups[cost.kind].get(cost.parallel, float(cost.parallel)) / cost.parallel
-
+    groups: dict[tuple[str, int], list[float]] = {}  # (kind, jobs at once) -> job seconds
     out = Prediction()
     for cost in costs:
         if cost.remaining <= 0:
             continue
+        seconds = None
         if cost.kind == "test":
             out.test_episodes += cost.remaining
             if cost.policy in episodes:
                 seconds = cost.remaining * interpolate(episodes[cost.policy], cost.n_humans)
                 out.test_s += seconds
-                out.wall_s += seconds / cost.parallel / at_once(cost)
             else:
                 out.unknown.append(f"test episodes of {cost.policy}")
         else:
@@ -170,9 +171,13 @@ def predict(costs: Iterable[JobCost], eval_speed: Mapping | None,
             if cost.policy in trainings:
                 seconds = trainings[cost.policy] * cost.remaining / REFERENCE_RL_EPISODES
                 out.train_s += seconds
-                out.wall_s += seconds / cost.parallel / at_once(cost)
             else:
                 out.unknown.append(f"training of {cost.policy}")
+        if seconds is not None:
+            groups.setdefault((cost.kind, cost.parallel), []).append(seconds)
+    for (kind, parallel), seconds_of in groups.items():
+        speedup = speedups[kind].get(parallel, float(parallel))
+        out.wall_s += max(sum(seconds_of) / speedup, max(seconds_of))
     out.unknown = sorted(set(out.unknown))
     return out
 
