@@ -36,6 +36,8 @@ def _states(batch: int, humans: int, seed: int) -> torch.Tensor:
 def test_mode_names_are_checked(monkeypatch):
     with pytest.raises(ValueError, match="'mkl'"):
         products.set_products("mkl")
+    with pytest.raises(ValueError, match="'onednn'"):  # unchecked oneDNN is not offered
+        products.set_products("onednn")
     monkeypatch.setenv(products.ENV_VAR, "fast")
     with pytest.raises(ValueError, match="'fast'"):
         products.products_mode()
@@ -127,7 +129,8 @@ def test_refused_layout_falls_back_to_aten(monkeypatch):
         raise RuntimeError("could not create a primitive descriptor")
 
     monkeypatch.setattr(products, "_onednn_linear", refuse)
-    products.set_products("onednn")
+    monkeypatch.setattr(products, "onednn_faster", lambda: True)
+    products.set_products("auto")
     a, b = torch.randn(5, 3), torch.randn(3, 2)
     assert torch.equal(products.mm(a, b), torch.mm(a, b))
     assert list(products._verified.values()) == [False]
@@ -135,7 +138,8 @@ def test_refused_layout_falls_back_to_aten(monkeypatch):
 
 def test_other_dtypes_stay_on_aten(monkeypatch):
     monkeypatch.setattr(products, "_onednn_linear", lambda *a: pytest.fail("oneDNN used"))
-    products.set_products("onednn")
+    monkeypatch.setattr(products, "onednn_faster", lambda: True)
+    products.set_products("auto")
     x, w = torch.randn(4, 3, dtype=torch.float64), torch.randn(2, 3, dtype=torch.float64)
     assert torch.equal(products.linear(x, w), x @ w.t())
 

@@ -7,7 +7,8 @@ layer with its ReLU fused). On some hosts oneDNN is far faster at the shapes SAR
 product ran at about 0.4x oneDNN's (``benchmarks/forward_variants.py``), while on an
 AVX2 host the two were even.
 
-Three modes (:func:`set_products`, or the environment variable ``SOCIALZOO_PRODUCTS``):
+Two modes (:func:`set_products`, or the environment variable ``SOCIALZOO_PRODUCTS``), which
+give the same numbers:
 
 * ``"aten"``: torch's own products (MKL), as plain PyTorch code runs them;
 * ``"auto"`` (default): oneDNN for each product whose result it reproduces **bit for bit**
@@ -15,11 +16,12 @@ Three modes (:func:`set_products`, or the environment variable ``SOCIALZOO_PRODU
   distinct product (operation, shapes, strides, thread count) computes it both ways and
   compares; a mismatch (e.g. a long inner dimension that the two libraries sum in different
   blocks, or a one-column output) keeps that product on aten for the process. So every
-  number equals the ``"aten"`` mode's: the choice changes speed, never results;
-* ``"onednn"``: oneDNN for every product it supports, unchecked (results differ from aten's
-  in float32 round-off where the summation orders differ; for measurements).
+  number equals the ``"aten"`` mode's: the choice changes speed, never results, so it is
+  not part of a run's identity.
 
-Products on other devices or dtypes always run on aten.
+Products on other devices or dtypes always run on aten. (oneDNN everywhere, unchecked, was
+measured and not kept: it changes results in the last bits, and the SARL optimizer batch
+was no faster, its transposed gradient products paying for copies.)
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import time
 
 import torch
 
-MODES = ("aten", "auto", "onednn")
+MODES = ("aten", "auto")
 ENV_VAR = "SOCIALZOO_PRODUCTS"
 SPEEDUP_NEEDED = 1.15  # "auto" uses oneDNN only where the probe product runs this much faster
 
@@ -95,21 +97,16 @@ def _layout(t: torch.Tensor) -> tuple:
 
 
 def _use_onednn(key: tuple, tensor: torch.Tensor, aten, onednn) -> bool:
-    """Whether this product runs on oneDNN in the current mode, decided once per ``key``
-    (``aten`` / ``onednn``: callables computing its result each way, without side
-    effects): in "onednn" mode where oneDNN accepts it, in "auto" mode where the two
-    results are identical and oneDNN is faster on this host."""
-    mode = products_mode()
-    if mode == "aten" or tensor.device.type != "cpu" or tensor.dtype != torch.float32:
+    """Whether this product runs on oneDNN, decided once per ``key`` (``aten`` /
+    ``onednn``: callables computing its result each way, without side effects): in "auto"
+    mode where oneDNN is faster on this host and the two results are identical."""
+    if products_mode() == "aten" or tensor.device.type != "cpu" or tensor.dtype != torch.float32:
         return False
-    key = (mode, *key, torch.get_num_threads())
+    key = (*key, torch.get_num_threads())
     use = _verified.get(key)
     if use is None:
         try:
-            if mode == "onednn":
-                use = torch.backends.mkldnn.is_available() and onednn() is not None
-            else:
-                use = onednn_faster() and torch.equal(aten(), onednn())
+            use = onednn_faster() and torch.equal(aten(), onednn())
         except RuntimeError:  # a layout oneDNN refuses
             use = False
         _verified[key] = use = bool(use)
