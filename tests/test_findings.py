@@ -433,3 +433,103 @@ def test_markdown_lists_every_finding_with_its_parts():
     assert "| 1 | SARL is the best policy" in text and "**reproduced**, 10 of 10" in text
     assert text.count("\n## ") == 12
     assert "- SARL has the highest success: holds. success: CADRL" in text
+
+
+# ----------------------------------------------------------------------------- seeds
+
+def seeded(rows, seed, who=lambda r: True):
+    """``rows`` with the trained policies' checkpoints named as study run ``_s<seed>``."""
+    out = []
+    for row in rows:
+        row = dict(row)
+        if row["train_scenario"] and who(row):
+            run = f"{row['policy']}_{row['train_scenario']}_{row['train_human_model']}_n5_s{seed}"
+            row["checkpoint"] = f"runs/study/train/{run}/checkpoints/best.pt"
+        out.append(row)
+    return out
+
+
+def sarl_hs_model(model):
+    return lambda r: (r["policy"] == "sarl" and r["train_scenario"] == "hs"
+                      and r["train_human_model"] == model)
+
+
+def test_train_seed_reads_the_study_run_name():
+    assert fd.pooling.train_seed({"train_run": "sarl_hs_hsfm_n5_s12"}) == 12
+    assert fd.pooling.train_seed(
+        {"checkpoint": "runs/study/scale1.0/train/cadrl_cc_orca_n1_s3/checkpoints/best.pt"}) == 3
+    assert fd.pooling.train_seed({"checkpoint": "checkpoints/study/sarl_pt_sfm_n5_s0/best.pt"}) == 0
+    assert fd.pooling.train_seed({"checkpoint": "runs/sarl_hs_hsfm/checkpoints/best.pt"}) is None
+    assert fd.pooling.train_seed({"policy": "orca", "checkpoint": ""}) is None
+    assert fd.pooling.train_seed({"train_run": "sarl_hs_hsfm_n5_sx"}) is None
+
+
+def test_findings_read_each_training_settings_first_seed():
+    first = seeded(world(by_model(GOOD_BY_MODEL, DROP)), 0)
+    second = seeded(world(by_model(BAD_BY_MODEL, BAD_DROP)), 1)
+    alone = check_findings(first)
+    both = check_findings(first + second)
+    assert [f.verdict for f in both] == [f.verdict for f in alone]
+    assert both[0].numbers == alone[0].numbers  # F1 does not pool the second runs
+    assert [f.verdict for f in both[3:6]] == ["reproduced"] * 3
+    # a setting whose only run is a later seed is still read: its lowest seed is its first
+    later = check_findings(seeded(world(by_model(GOOD_BY_MODEL, DROP)), 4))
+    assert [f.verdict for f in later[3:6]] == ["reproduced"] * 3
+    # must say no: pooling the contradicting runs would have changed F4's numbers
+    assert fd.pooling.first_seeds(first + second) == first
+    assert len(fd.pooling.first_seeds(second + first)) == len(first)
+
+
+def test_one_run_per_training_model_has_no_seed_spread():
+    f = check_findings(seeded(world(by_model(GOOD_BY_MODEL, DROP)), 0))
+    assert [x.seeds for x in f] == [""] * 12 and "seeds" not in f[3].numbers
+    assert "Over training seeds" not in findings_markdown(f)
+
+
+def test_seed_spread_checks_every_choice_of_one_run_per_model():
+    first = seeded(world(by_model(GOOD_BY_MODEL, DROP)), 0)
+    # a second HSFM-trained SARL-HS run with the longest paths and the lowest return
+    bad = dict(GOOD_BY_MODEL, hsfm={**GOOD_BY_MODEL["hsfm"], "path_length": 30.0,
+                                    "time_to_goal": 17.0, "discounted_return": 0.0})
+    second = [r for r in seeded(world(by_model(bad, DROP)), 1) if sarl_hs_model("hsfm")(r)]
+    f4 = check_findings(first + second)[3]
+    assert f4.verdict == "reproduced"  # the first runs, as the paper reads one run each
+    spread = f4.numbers["seeds"]
+    assert spread["seeds"] == {"hsfm": [0, 1], "orca": [0], "sfm": [0]} and spread["choices"] == 2
+    assert spread["held_in"] == {"HSFM-trained have the shortest path": 1,
+                                 "HSFM-trained have the lowest time to goal": 2,
+                                 "HSFM-trained have the highest return": 1}
+    # pooled: HSFM path (16 + 30) / 2 = 23 > ORCA's 20; return (0.2 + 0) / 2 = 0.1 ties 0.1
+    assert spread["pooled_holds"] == {"HSFM-trained have the shortest path": False,
+                                      "HSFM-trained have the lowest time to goal": True,
+                                      "HSFM-trained have the highest return": True}
+    assert spread["per_run"]["path_length"] == pytest.approx(
+        {"HSFM s0": 16.0, "HSFM s1": 30.0, "ORCA s0": 20.0, "SFM s0": 19.0})
+    assert f4.seeds.startswith("training seeds per training model: HSFM 0, 1; ORCA 0; SFM 0 "
+                               "(4 runs, ")
+    assert ("HSFM-trained have the shortest path: holds in 1 of 2 choices of one run per "
+            "training model, does not hold with the runs pooled (path length (m) per run: "
+            "HSFM s0 16.00, HSFM s1 30.00, ORCA s0 20.00, SFM s0 19.00)") in f4.seeds
+    text = findings_markdown(check_findings(first + second))
+    assert "\nOver training seeds: training seeds per training model" in text
+
+
+def test_seed_spread_reads_the_density_part_per_run():
+    first = seeded(world(by_model(GOOD_BY_MODEL, DROP)), 0)
+    second = [r for r in seeded(world(by_model(GOOD_BY_MODEL, BAD_DROP)), 1)
+              if sarl_hs_model("sfm")(r)]  # SFM s1 drops 0.4: not the most robust
+    spread = check_findings(first + second)[4].numbers["seeds"]
+    part = "SFM-trained policies are the most robust to density (smallest success drop)"
+    assert spread["held_in"][part] == 1 and spread["pooled_holds"][part] is False
+    assert spread["per_run"]["success_drop"] == pytest.approx(
+        {"HSFM s0": 0.1, "ORCA s0": 0.3, "SFM s0": 0.0, "SFM s1": 0.4})
+
+
+def test_seed_spread_compares_runs_on_the_settings_all_of_them_have():
+    first = seeded(world(by_model(GOOD_BY_MODEL, DROP)), 0)
+    second = [r for r in seeded(world(by_model(GOOD_BY_MODEL, DROP)), 1)
+              if sarl_hs_model("orca")(r) and r["scenario"] == "cc"]  # a block half run
+    spread = check_findings(first + second)[3].numbers["seeds"]
+    assert spread["choices"] == 2
+    f = check_findings(first + second)[3]
+    assert f"({4} runs, {4 * 3 * 2 * TRIALS} episodes," in f.seeds  # CC only: 3 models x 2 sizes

@@ -596,3 +596,15 @@ def test_compare_counts_changed_outcomes_and_the_largest_metric_difference(tmp_p
     (tmp_path / "empty").mkdir()
     with pytest.raises(FileNotFoundError, match="no episode archives"):
         compare_reports(tmp_path / "empty", tmp_path / "empty")
+
+
+def test_figures_draw_each_training_settings_first_run(tmp_path):
+    def row(seed, policy="sarl"):
+        run = f"{policy}_hs_hsfm_n5_s{seed}" if seed is not None else ""
+        return {"policy": policy, "checkpoint": f"runs/train/{run}/checkpoints/best.pt"
+                if run else "", "train_scenario": "hs" if run else "",
+                "train_human_model": "hsfm" if run else ""}
+
+    rows = [row(0), row(1), row(None, "orca"), row(2, "cadrl"), row(3, "cadrl")]
+    kept = study_figures._Figures(rows, tmp_path, pdf=False).rows
+    assert kept == [rows[0], rows[2], rows[3]]

@@ -58,6 +58,14 @@ the whole population; while the study is in progress, a run that only some group
 would otherwise weigh on one side alone (e.g. a CC-trained LSTM-RL against an HS-only
 CADRL). Each population line names the training settings it rests on.
 
+Training seeds: the paper trains every setting once, so every finding reads each training
+setting's first run, its lowest training seed (:func:`first_seeds`; a study run's name ends
+in ``_s<seed>``). When a training model of SARL-HS has further runs, F4–F6, which compare
+training models, also read them as a seed spread (``Finding.seeds``, "Over training seeds"
+in ``findings.md``): each part is checked on every choice of one run per training model
+(how many of the choices it holds in) and on all runs pooled, with every run's value, the
+runs compared on the test settings all of them have. The verdict stays the first runs'.
+
 The findings themselves are listed in :mod:`socialzoo.experiments.findings.checks`.
 """
 
@@ -87,15 +95,17 @@ from socialzoo.experiments.findings.pooling import (
     Stat,
     by,
     density_change,
+    first_seeds,
     main_matrix,
     matched,
     pooled,
     sarl_hs,
+    train_seed,
 )
 
 __all__ = ["BASELINES", "CHECKS", "HIGHER_IS_BETTER", "MODELS", "RATES", "TRAINED",
            "TRAIN_SCENARIOS", "UNIT_METRICS", "UNSEEN", "VERDICTS", "Finding", "Part", "Row",
            "Stat", "by", "check_findings", "density_change", "findings_markdown",
-           "main_matrix", "matched", "not_worse", "pooled", "rank_part", "reading", "sarl_hs",
-           "tolerance"]
+           "first_seeds", "main_matrix", "matched", "not_worse", "pooled", "rank_part",
+           "reading", "sarl_hs", "tolerance", "train_seed"]
 

@@ -96,9 +96,10 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 # the package's own helpers (underscored: not part of its public API)
@@ -106,6 +107,7 @@ from socialzoo.experiments.findings.parts import (
     Finding,
     Part,
     _at_most,
+    _digits,
     _finding,
     _fmt_values,
     _groups_text,
@@ -145,10 +147,12 @@ from socialzoo.experiments.findings.pooling import (
     _visible,
     by,
     density_change,
+    first_seeds,
     main_matrix,
     matched,
     pooled,
     sarl_hs,
+    train_seed,
     training_settings,
 )
 
@@ -301,10 +305,13 @@ def finding_3(rows: Sequence[Row]) -> Finding:
 
 def _training_model_finding(rows: Sequence[Row], number: int, claim: str,
                             spec: Sequence[tuple[str, str, str, bool]],
-                            robust_model: str | None = None) -> Finding:
+                            robust_model: str | None = None,
+                            runs: Sequence[Row] | None = None) -> Finding:
     """A claim about SARL-HS grouped by training model; ``spec`` is (text, metric, model,
     best); ``robust_model``: also check that it has the smallest success drop with density.
-    The same parts on all trained policies of the main matrix are printed beside."""
+    The same parts on all trained policies of the main matrix are printed beside, and, when
+    ``runs`` (the rows of every training seed) hold more than one run of a training model,
+    the parts' seed spread (:func:`_seed_spread`)."""
 
     def parts_of(population: Sequence[Row]) -> tuple[list[Part], dict[str, Any]]:
         stats = {m: by(population, "train_human_model", m) for _, m, _, _ in spec}
@@ -334,31 +341,91 @@ def _training_model_finding(rows: Sequence[Row], number: int, claim: str,
               f"({_population(everyone, 'all', matched_on=True)}): "
               f"{_verdict(wide_parts)}, {held} of {len(wide_parts)} parts hold; "
               + "; ".join(f"{p.text}: {_mark(p.holds)} ({p.detail})" for p in wide_parts))
-    return _finding(number, claim, _population(population, "SARL-HS on the main matrix, by "
-                                                           "training model"),
-                    parts, numbers, beside)
+    finding = _finding(number, claim, _population(population, "SARL-HS on the main matrix, "
+                                                              "by training model"),
+                       parts, numbers, beside)
+    if runs is not None:
+        finding.seeds, spread = _seed_spread(sarl_hs(runs), parts_of,
+                                             [m for _, m, _, _ in spec],
+                                             robust_model is not None)
+        if spread:
+            numbers["seeds"] = spread
+    return finding
 
 
-def finding_4(rows: Sequence[Row]) -> Finding:
+def _run_label(row: Row) -> str:
+    return f"{_label(_key(row, 'train_human_model'))} s{train_seed(row)}"
+
+
+def _seed_spread(population: Sequence[Row],
+                 parts_of: Callable[[Sequence[Row]], tuple[list[Part], dict[str, Any]]],
+                 metrics: Sequence[str], density: bool) -> tuple[str, dict[str, Any]]:
+    """How a training-model finding reads over training seeds (SARL-HS, every run):
+    each part checked on every choice of one run per training model (does the rank rest
+    on one run's luck?) and on all runs pooled, with each run's value. ``("", {})`` while
+    every training model has one run. Runs are compared on the test settings all of them
+    have."""
+    seeds: dict[str, set[int]] = defaultdict(set)
+    for row in population:
+        seeds[_key(row, "train_human_model")].add(train_seed(row))
+    if all(len(s) < 2 for s in seeds.values()):
+        return "", {}
+    population = matched(population, _run_label, ("scenario", "human_model", "n_humans"))
+    runs: dict[tuple[str, int], list[Row]] = defaultdict(list)
+    for row in population:
+        runs[(_key(row, "train_human_model"), train_seed(row))].append(row)
+    models = sorted(seeds)
+    choices = list(itertools.product(*(sorted(seeds[m]) for m in models)))
+    pooled_parts, _ = parts_of(population)
+    held = [0] * len(pooled_parts)
+    for choice in choices:
+        chosen = [r for model, seed in zip(models, choice, strict=True)
+                  for r in runs[(model, seed)]]
+        for i, part in enumerate(parts_of(chosen)[0]):
+            held[i] += part.holds is True
+    values = {m: {k: s.mean for k, s in by(population, _run_label, m).items()}
+              for m in metrics}
+    if density:
+        values["success_drop"] = density_change(population, _run_label, "success")
+    texts = []
+    for part, count, (metric, per_run) in zip(pooled_parts, held, values.items(),
+                                              strict=True):
+        shown = ", ".join(f"{k} {v:.{_digits(metric)}f}" for k, v in per_run.items())
+        texts.append(f"{part.text}: holds in {count} of {len(choices)} choices of one run "
+                     f"per training model, {_mark(part.holds)} with the runs pooled "
+                     f"({NAMES.get(metric, metric.replace('_', ' '))} per run: {shown})")
+    runs_text = "; ".join(f"{_label(m)} {', '.join(str(s) for s in sorted(seeds[m]))}"
+                          for m in models)
+    episodes = pooled(population, "success").n
+    text = (f"training seeds per training model: {runs_text} ({len(runs)} runs, "
+            f"{episodes} episodes, on the test settings every run has). " + "; ".join(texts))
+    spread = {"seeds": {m: sorted(seeds[m]) for m in models}, "choices": len(choices),
+              "held_in": dict(zip((p.text for p in pooled_parts), held, strict=True)),
+              "pooled_holds": {p.text: p.holds for p in pooled_parts}, "per_run": values}
+    return text, spread
+
+
+def finding_4(rows: Sequence[Row], runs: Sequence[Row] | None = None) -> Finding:
     return _training_model_finding(
         rows, 4, "HSFM-trained policies have the shortest paths, the lowest time to goal and "
                  "the highest return",
         [("HSFM-trained have the shortest path", "path_length", "hsfm", True),
          ("HSFM-trained have the lowest time to goal", "time_to_goal", "hsfm", True),
-         ("HSFM-trained have the highest return", "discounted_return", "hsfm", True)])
+         ("HSFM-trained have the highest return", "discounted_return", "hsfm", True)],
+        runs=runs)
 
 
-def finding_5(rows: Sequence[Row]) -> Finding:
+def finding_5(rows: Sequence[Row], runs: Sequence[Row] | None = None) -> Finding:
     return _training_model_finding(
         rows, 5, "SFM-trained policies have the highest space compliance, the lowest "
                  "acceleration and jerk and the most robustness to density",
         [("SFM-trained have the highest space compliance", "space_compliance", "sfm", True),
          ("SFM-trained have the lowest acceleration", "average_acceleration", "sfm", True),
          ("SFM-trained have the lowest jerk", "average_jerk", "sfm", True)],
-        robust_model="sfm")
+        robust_model="sfm", runs=runs)
 
 
-def finding_6(rows: Sequence[Row]) -> Finding:
+def finding_6(rows: Sequence[Row], runs: Sequence[Row] | None = None) -> Finding:
     return _training_model_finding(
         rows, 6, "ORCA-trained policies have the worst space compliance, minimum distance, "
                  "acceleration and jerk",
@@ -366,7 +433,8 @@ def finding_6(rows: Sequence[Row]) -> Finding:
          ("ORCA-trained keep the smallest minimum distance", "min_distance", "orca", False),
          ("ORCA-trained have the highest acceleration", "average_acceleration", "orca",
           False),
-         ("ORCA-trained have the highest jerk", "average_jerk", "orca", False)])
+         ("ORCA-trained have the highest jerk", "average_jerk", "orca", False)],
+        runs=runs)
 
 
 def _within(metric: str, value: Stat, reference: Stat, worse_by: float) -> bool | None:
@@ -576,12 +644,16 @@ def finding_12(rows: Sequence[Row]) -> Finding:
                     numbers)
 
 
+#: The findings that read a seed spread when a training setting has several runs.
+SEEDED = (finding_4, finding_5, finding_6)
 CHECKS = (finding_1, finding_2, finding_3, finding_4, finding_5, finding_6, finding_7,
           finding_8, finding_9, finding_10, finding_11, finding_12)
 
 
 def check_findings(rows: Sequence[Row]) -> list[Finding]:
-    """The study's findings, in order, against ``rows`` (per-setting or per-episode)."""
+    """The study's findings, in order, against ``rows`` (per-setting or per-episode). Every
+    finding reads each training setting's first run (:func:`first_seeds`); the
+    training-model findings (:data:`SEEDED`) also read the further seeds, as a spread."""
     rows = list(rows)
-    return [check(rows) for check in CHECKS]
-
+    first = first_seeds(rows)
+    return [check(first, rows) if check in SEEDED else check(first) for check in CHECKS]

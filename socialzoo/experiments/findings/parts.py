@@ -41,6 +41,7 @@ class Finding:
     parts: list[Part] = field(default_factory=list)
     population: str = ""
     beside: str = ""
+    seeds: str = ""
 
 
 def tolerance(metric: str, a: float, b: float) -> float:
@@ -163,5 +164,7 @@ def findings_markdown(findings: Sequence[Finding]) -> str:
             lines.append(f"- {f.evidence}")
         if f.beside:
             lines += ["", f"Beside: {f.beside}"]
+        if f.seeds:
+            lines += ["", f"Over training seeds: {f.seeds}"]
     return "\n".join(lines) + "\n"
 

@@ -5,9 +5,11 @@ rules' constants (see :mod:`socialzoo.experiments.findings`)."""
 from __future__ import annotations
 
 import math
+import re
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import PurePosixPath
 from typing import Any
 
 from socialzoo.metrics import SUCCESS_ONLY_METRICS, t_quantile_975
@@ -169,6 +171,48 @@ def _in(*values: str) -> Callable[[Any], bool]:
 
 def _noiseless(rows: Sequence[Row]) -> list[Row]:
     return [r for r in rows if _noise(r) == 0.0 and _visible(r)]
+
+
+#: A study training run is named ``<policy>_<scenario>_<model>_n<N>_s<seed>``
+#: (``conf/experiment/study_train.yaml``): its seed is the name's last field.
+_RUN_SEED = re.compile(r"_n\d+_s(\d+)$")
+
+
+def train_run(row: Row) -> str:
+    """The training run a row's policy comes from: its ``train_run`` column (per-setting
+    rows) or the run of its ``checkpoint`` (``<run>/checkpoints/best.pt`` or
+    ``<run>/best.pt``); ``""`` for a baseline."""
+    run = _key(row, "train_run")
+    checkpoint = _key(row, "checkpoint")
+    if run or not checkpoint:
+        return run
+    parent = PurePosixPath(checkpoint.replace("\\", "/")).parent
+    return parent.parent.name if parent.name == "checkpoints" else parent.name
+
+
+def train_seed(row: Row) -> int | None:
+    """The training seed of a row's policy (its training run's ``_s<seed>`` suffix); None
+    for a baseline or a run not named so."""
+    match = _RUN_SEED.search(train_run(row))
+    return int(match.group(1)) if match else None
+
+
+def _training_setting(row: Row) -> tuple[str, str, str]:
+    return _key(row, "policy"), _key(row, "train_scenario"), _key(row, "train_human_model")
+
+
+def first_seeds(rows: Sequence[Row]) -> list[Row]:
+    """The rows of each training setting's first run (its lowest training seed) and the
+    rows without a seed (baselines). The paper trains every setting once, so the findings
+    compare settings one run each; further seeds are read apart, as a seed spread."""
+    lowest: dict[tuple[str, str, str], int] = {}
+    for row in rows:
+        seed = train_seed(row)
+        if seed is not None:
+            key = _training_setting(row)
+            lowest[key] = min(seed, lowest.get(key, seed))
+    return [r for r in rows
+            if (seed := train_seed(r)) is None or seed == lowest[_training_setting(r)]]
 
 
 def main_matrix(rows: Sequence[Row]) -> list[Row]:

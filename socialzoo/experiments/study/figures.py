@@ -10,7 +10,7 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
-from socialzoo.experiments.findings.pooling import matched, training_settings
+from socialzoo.experiments.findings.pooling import first_seeds, matched, training_settings
 
 log = logging.getLogger(__name__)
 
@@ -77,10 +77,11 @@ def cross_model_ratios(rows: Sequence[Mapping], metrics: Sequence[str]
 
 
 class _Figures:
-    """Draws the study's figures from episode rows; every figure is written atomically."""
+    """Draws the study's figures from episode rows; every figure is written atomically. Like
+    the findings, the figures draw each training setting's first run (its lowest seed)."""
 
     def __init__(self, episodes: list[dict], out: Path, pdf: bool) -> None:
-        self.rows = episodes
+        self.rows = first_seeds(episodes)
         self.out = out
         self.pdf = pdf
         self.paths: list[Path] = []
