@@ -608,3 +608,21 @@ def test_figures_draw_each_training_settings_first_run(tmp_path):
     rows = [row(0), row(1), row(None, "orca"), row(2, "cadrl"), row(3, "cadrl")]
     kept = study_figures._Figures(rows, tmp_path, pdf=False).rows
     assert kept == [rows[0], rows[2], rows[3]]
+
+
+def test_run_summary_counts_training_settings_and_their_runs():
+    from socialzoo.experiments.study.report import run_summary
+
+    def test_row(run, setting=("sarl", "hs", "hsfm")):
+        return {"checkpoint": f"runs/train/{run}/checkpoints/best.pt" if run else "",
+                "policy": setting[0], "train_scenario": setting[1],
+                "train_human_model": setting[2], "trials": 100, "complete": "True",
+                "episodes": 100, "look_ahead": "", "study_commit": ""}
+
+    one = [test_row("sarl_hs_hsfm_n5_s0"), test_row("cadrl_hs_hsfm_n1_s0", ("cadrl", "hs", "hsfm")),
+           test_row("", ("orca", "", ""))]
+    text = run_summary(one, [], [])
+    assert "of 2 trained policies and 1 baselines (ORCA)" in text
+    two = one + [test_row("sarl_hs_hsfm_n5_s1")]
+    assert ("of 3 trained policies (2 training settings, 1 of them with more than one "
+            "training run) and 1 baselines") in run_summary(two, [], [])

@@ -85,8 +85,16 @@ def run_summary(tests: Sequence[Mapping], trains: Sequence[Mapping],
     trials = sorted({int(r["trials"]) for r in tests})
     complete = sum(str(r["complete"]) == "True" for r in tests)
     count = len(episodes) if episodes else sum(int(float(r["episodes"] or 0)) for r in tests)
+    runs: dict[tuple[str, str, str], set[str]] = defaultdict(set)
+    for r in tests:
+        if r["checkpoint"]:
+            runs[(str(r["policy"]), str(r["train_scenario"]), str(r["train_human_model"]))].add(
+                str(r["checkpoint"]))
+    seeded = sum(len(c) > 1 for c in runs.values())
+    settings = (f" ({len(runs)} training settings, {seeded} of them with more than one "
+                "training run)" if seeded else "")
     lines = [f"- Tests: {len(tests):,} settings ({complete:,} complete) of {len(trained)} "
-             f"trained policies and {len(baselines)} baselines "
+             f"trained policies{settings} and {len(baselines)} baselines "
              f"({', '.join(_label(b) for b in baselines) or 'none'}), "
              f"{'/'.join(map(str, trials)) or '0'} trials per setting, {count:,} episodes"
              + (" (per-episode results committed)." if episodes else
