@@ -507,7 +507,7 @@ def test_seed_spread_checks_every_choice_of_one_run_per_model():
         {"HSFM s0": 16.0, "HSFM s1": 30.0, "ORCA s0": 20.0, "SFM s0": 19.0})
     assert f4.seeds.startswith("training seeds per training model: HSFM 0, 1; ORCA 0; SFM 0 "
                                "(4 runs, ")
-    assert ("HSFM-trained have the shortest path: holds in 1 of 2 choices of one run per "
+    assert ("\n- HSFM-trained have the shortest path: holds in 1 of 2 choices of one run per "
             "training model, does not hold with the runs pooled (path length (m) per run: "
             "HSFM s0 16.00, HSFM s1 30.00, ORCA s0 20.00, SFM s0 19.00)") in f4.seeds
     text = findings_markdown(check_findings(first + second))

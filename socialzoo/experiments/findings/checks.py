@@ -390,7 +390,8 @@ def _seed_spread(population: Sequence[Row],
     texts = []
     for part, count, (metric, per_run) in zip(pooled_parts, held, values.items(),
                                               strict=True):
-        shown = ", ".join(f"{k} {v:.{_digits(metric)}f}" for k, v in per_run.items())
+        sign = "+" if metric == "success_drop" else ""
+        shown = ", ".join(f"{k} {v:{sign}.{_digits(metric)}f}" for k, v in per_run.items())
         texts.append(f"{part.text}: holds in {count} of {len(choices)} choices of one run "
                      f"per training model, {_mark(part.holds)} with the runs pooled "
                      f"({NAMES.get(metric, metric.replace('_', ' '))} per run: {shown})")
@@ -398,7 +399,8 @@ def _seed_spread(population: Sequence[Row],
                           for m in models)
     episodes = pooled(population, "success").n
     text = (f"training seeds per training model: {runs_text} ({len(runs)} runs, "
-            f"{episodes} episodes, on the test settings every run has). " + "; ".join(texts))
+            f"{episodes} episodes, on the test settings every run has).\n\n"
+            + "\n".join(f"- {t}" for t in texts))
     spread = {"seeds": {m: sorted(seeds[m]) for m in models}, "choices": len(choices),
               "held_in": dict(zip((p.text for p in pooled_parts), held, strict=True)),
               "pooled_holds": {p.text: p.holds for p in pooled_parts}, "per_run": values}
