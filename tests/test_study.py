@@ -610,6 +610,28 @@ def test_figures_draw_each_training_settings_first_run(tmp_path):
     assert kept == [rows[0], rows[2], rows[3]]
 
 
+def test_a_further_sarl_hs_seed_adds_the_seed_figure(tmp_path, monkeypatch):
+    drawn = {}
+
+    def curves(self, name, rows, x_key, x_label, title, min_x=1):
+        drawn[name] = sorted({r["policy"] for r in rows})
+
+    monkeypatch.setattr(study_figures._Figures, "curves", curves)
+    monkeypatch.setattr(study_figures._Figures, "cross_model", lambda *a, **k: None)
+    monkeypatch.setattr(study_figures._Figures, "cross_model_boxes", lambda *a, **k: None)
+    monkeypatch.setattr(study_figures._Figures, "panels_by_model", lambda *a, **k: None)
+    full = [dict(r, checkpoint=r["checkpoint"].replace("/best.pt", "_n5_s0/best.pt"))
+            for r in _synthetic_study()]
+    study_figures._Figures(full, tmp_path, pdf=False).draw_all()
+    assert "training_model_seeds" not in drawn  # one run per training setting
+    second = [dict(r, checkpoint=r["checkpoint"].replace("_s0/", "_s1/")) for r in full
+              if r["policy"] == "sarl" and r["train_scenario"] == "hs"
+              and r["train_human_model"] == "orca"]
+    study_figures._Figures(full + second, tmp_path, pdf=False).draw_all()
+    assert drawn["training_model_seeds"] == ["SARL-HS-HSFM s0", "SARL-HS-ORCA s0",
+                                             "SARL-HS-ORCA s1", "SARL-HS-SFM s0"]
+
+
 def test_run_summary_counts_training_settings_and_their_runs():
     from socialzoo.experiments.study.report import run_summary
 

@@ -10,7 +10,12 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
-from socialzoo.experiments.findings.pooling import first_seeds, matched, training_settings
+from socialzoo.experiments.findings.pooling import (
+    first_seeds,
+    matched,
+    train_seed,
+    training_settings,
+)
 
 log = logging.getLogger(__name__)
 
@@ -78,9 +83,11 @@ def cross_model_ratios(rows: Sequence[Mapping], metrics: Sequence[str]
 
 class _Figures:
     """Draws the study's figures from episode rows; every figure is written atomically. Like
-    the findings, the figures draw each training setting's first run (its lowest seed)."""
+    the findings, the figures draw each training setting's first run (its lowest seed); one
+    figure, drawn only when SARL-HS has further training seeds, draws every run."""
 
     def __init__(self, episodes: list[dict], out: Path, pdf: bool) -> None:
+        self.runs = episodes
         self.rows = first_seeds(episodes)
         self.out = out
         self.pdf = pdf
@@ -111,9 +118,9 @@ class _Figures:
                scenario: Sequence[str] | None = None, model: Sequence[str] | None = None,
                train_scenario: Sequence[str] | None = None,
                train_model: Sequence[str] | None = None, noise: float | None = 0.0,
-               n_humans: int | None = None) -> list[dict]:
+               n_humans: int | None = None, every_seed: bool = False) -> list[dict]:
         out = []
-        for r in self.rows:
+        for r in self.runs if every_seed else self.rows:
             is_trained = bool(r["checkpoint"])
             if trained is not None and is_trained != trained:
                 continue
@@ -167,6 +174,14 @@ class _Figures:
         self.curves("training_models",
                     _relabel(sarl_hs, lambda r: f"SARL-HS-{_label(r['train_human_model'])}"),
                     "n_humans", "number of humans", "SARL-HS by training human model")
+        seeds = self.select(trained=True, policy=("sarl",), scenario=cc_pt,
+                            train_scenario=("hs",), every_seed=True)
+        if len(seeds) > len(sarl_hs):  # further training seeds: F4-F6's seed spread
+            self.curves("training_model_seeds",
+                        _relabel(seeds, lambda r: f"SARL-HS-{_label(r['train_human_model'])}"
+                                                  f" s{train_seed(r)}"),
+                        "n_humans", "number of humans",
+                        "SARL-HS by training human model and training seed")
         baselines = self.select(trained=False, policy=BASELINES, scenario=cc_pt)
         both = _relabel(baselines, lambda r: _label(r["policy"])) + \
             _relabel(sarl, lambda r: "SARL")
