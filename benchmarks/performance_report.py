@@ -10,6 +10,7 @@ host with the study's background trainings paused:
         --json docs/performance/concurrency.json
     python benchmarks/forward_variants.py --json docs/performance/forward_variants.json
     python benchmarks/decision_agreement.py --json docs/performance/decision_agreement.json
+    python benchmarks/full_runs.py <finished run dirs> --json docs/performance/full_runs.json
     python benchmarks/performance_report.py            # rewrites docs/performance.md
     python benchmarks/performance_report.py --check    # exit 1 if the page is stale
 
@@ -31,6 +32,7 @@ PAGE = ROOT / "docs/performance.md"
 CARDS = ROOT / "checkpoints/study"
 FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants",
          "decision_agreement")
+OPTIONAL_FILES = ("full_runs",)  # read when present
 #: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
 FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
 AGREEMENT_TARGET = 0.999
@@ -48,6 +50,9 @@ def load(data_dir: Path = DATA) -> dict[str, dict]:
             raise FileNotFoundError(f"{path} is missing: run the benchmark that writes it "
                                     f"(see benchmarks/performance_report.py)")
         out[name] = json.loads(path.read_text())
+    for name in OPTIONAL_FILES:
+        path = data_dir / f"{name}.json"
+        out[name] = json.loads(path.read_text()) if path.is_file() else {}
     return out
 
 
@@ -324,7 +329,8 @@ def concurrency_section(cc: dict) -> list[str]:
     return out
 
 
-def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> list[str]:
+def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]],
+                  full_runs: dict | None = None) -> list[str]:
     if not cards:
         return []
     res = ts["results"]
@@ -343,6 +349,18 @@ def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> li
            "run trained on another host compares only roughly (the study's runs trained "
            "before 2026-12-24 ran on a slower one, with MKL's single-thread GEMM rate at 78 "
            "against 120 GFLOP/s: `docs/reproduction/scale1.0/README.md`).", ""]
+    runs = (full_runs or {}).get("runs", {})
+    if runs:
+        ratios = [r["run_over_batches"] for n, r in runs.items() if n.startswith("sarl_")]
+        out += ["Where a run's time went (`benchmarks/full_runs.py`, from the phases each run "
+                "times itself, for the runs whose directories were at hand): its optimizer "
+                "batches, timed inside the run on the host as it was then, and the whole run "
+                "(imitation, collection waits, validation rounds, checkpoints) over them. "
+                "That ratio is the pipeline's overhead, whatever the host's speed"
+                + (f"; the full SARL runs took {min(ratios):.2f}–{max(ratios):.2f}x their "
+                   f"batches, end to end (target ≤ {RUN_TARGET:.2f})" if ratios else "")
+                + ". The milliseconds per batch do depend on both: `train_speed`'s figure "
+                "above is the batch alone on a quiet host.", ""]
     table = []
     for name, policy, measured in cards:
         r = res.get(policy)
@@ -350,10 +368,16 @@ def stage_section(ts: dict, cc: dict, cards: list[tuple[str, str, float]]) -> li
             continue
         minutes = r["extrapolated_full_run_min"]
         predicted = minutes.get("process_lag1", sum(minutes.values()))
+        run = runs.get(name)
         table.append([name, f"{predicted:.1f}",
-                      f"{predicted * share:.1f}" if share else "–", f"{measured:.1f}"])
+                      f"{predicted * share:.1f}" if share else "–", f"{measured:.1f}",
+                      f"{run['minutes']['rl_update']:.1f}" if run else "–",
+                      f"{run['ms_per_batch']:.2f}" if run else "–",
+                      f"{run['run_over_batches']:.3f}" if run else "–",
+                      run.get("beside", "") if run else ""])
     return out + _table(["run", "predicted alone (min)", "predicted beside one (min)",
-                         "measured (min)"], table) + [""]
+                         "measured (min)", "its batches (min)", "ms per batch",
+                         "run / batches", "beside it"], table) + [""]
 
 
 def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
@@ -371,7 +395,8 @@ def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
     lines += variants_section(data["forward_variants"])
     lines += training_section(data["train_speed"])
     lines += concurrency_section(data["concurrency"])
-    lines += stage_section(data["train_speed"], data["concurrency"], cards)
+    lines += stage_section(data["train_speed"], data["concurrency"], cards,
+                           data.get("full_runs"))
     return "\n".join(lines).rstrip() + "\n"
 
 
