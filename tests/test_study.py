@@ -648,3 +648,12 @@ def test_run_summary_counts_training_settings_and_their_runs():
     two = one + [test_row("sarl_hs_hsfm_n5_s1")]
     assert ("of 3 trained policies (2 training settings, 1 of them with more than one "
             "training run) and 1 baselines") in run_summary(two, [], [])
+
+
+def test_a_training_rows_wall_time_sums_its_phases_not_the_steal_fraction():
+    from socialzoo.experiments.study.tables import _train_row
+
+    summary = {"policy": "sarl", "episodes": 10, "timings_s": {
+        "il_train": 60.0, "rl_update": 500.0, "total_this_session": 400.0,
+        "cpu_steal_fraction_this_session": 0.5}}
+    assert _train_row(Path("run"), summary, {})["wall_s"] == 560.0

@@ -208,9 +208,11 @@ def _train_row(run_dir: Path, summary: dict, config: dict) -> dict:
             "final_episodes": final.get("episodes", 0),
             **{f"final_{k}": final.get(k) for k in ("success", "collision", "timeout",
                                                      "return")},
-            # cumulative over resumed sessions (total_this_session is only the last one)
+            # cumulative over resumed sessions (total_this_session is only the last one;
+            # the steal fraction is no time)
             "wall_s": sum(v for k, v in timings.items()
-                          if k != "total_this_session" and isinstance(v, int | float))}
+                          if k not in ("total_this_session", "cpu_steal_fraction_this_session")
+                          and isinstance(v, int | float))}
 
 
 def _write_table(path: Path, columns: Sequence[str], rows: Iterable[Mapping]) -> None:
