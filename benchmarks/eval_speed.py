@@ -22,12 +22,22 @@ visible, substep 0.01 s, trials seeded 1000 + k), it measures:
 * ``episode_ms``: a whole test episode (reset to the end); ``overhead_fraction``: the
   share of it that is not the network forward (env, look-ahead crowd prediction, Python).
 
+``--batch-size B`` (B > 1) adds, for each policy that can run trials in lockstep (the
+value-based ones and the baselines: :func:`socialzoo.experiments.lockstep.supports_lockstep`),
+a row with ``batch_size`` B measured as the study's tests run (``evaluate.py``'s
+``batch_size``, 8 in the study's configs): B trials stepped together, each step's B x 81
+candidates scored in one network pass. Its FLOPs are those of the whole block of trials
+(counted in a pass of its own, which makes the same decisions), its forward time per
+trial decision, its kernels those of one decision call with all B trials active. Serial
+rows have ``batch_size`` 1.
+
 Hosts differ (AVX2 vs AVX-512/AMX), so the figures to compare across hosts are the ratios
 ``forward_gflops / gemm_gflops`` and ``overhead_fraction``. Issue targets at 15 humans:
 SARL / LSTM-RL forward >= 70 % of the GEMM rate, overhead <= 20 % of an episode.
 
     python benchmarks/eval_speed.py [--episodes 5] [--sizes 5 15 25]
-        [--policies sarl cadrl lstm_rl_value lstm_rl bp ssp orca] [--json PATH]
+        [--policies sarl cadrl lstm_rl_value lstm_rl bp ssp orca] [--batch-size 8]
+        [--lockstep-trials 16] [--json PATH]
 
 Writes ``benchmarks/results/eval_speed.json`` (atomically) with the load average and the
 CPU time stolen by the hypervisor during the run.
@@ -36,6 +46,7 @@ CPU time stolen by the hypervisor during the run.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -47,6 +58,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from socialzoo.envs.parallel import SocialNavParallelEnv
+from socialzoo.experiments.lockstep import run_lockstep, supports_lockstep
 from socialzoo.policies import make_policy
 from socialzoo.utils.io import atomic_write_text
 from socialzoo.utils.kernel_floor import FLOP_FORMULAS, record_kernels, replay_seconds
@@ -169,8 +181,61 @@ def measure(name: str, n_humans: int, episodes: int) -> dict:
            "episode_ms": 1e3 * episode_s / episodes,
            "decision_ms": 1e3 * episode_s / decisions,
            "overhead_fraction": 1.0 - forward_s / episode_s,
-           "success": sum(o == "success" for o in outcomes) / episodes}
+           "success": sum(o == "success" for o in outcomes) / episodes, "batch_size": 1}
     return row
+
+
+def measure_lockstep(name: str, n_humans: int, trials: int, batch_size: int) -> dict | None:
+    """The row of ``trials`` test trials run ``batch_size`` at a time in lockstep; None for a
+    policy that cannot run so."""
+    env = test_env(n_humans)
+    policy = build_policy(name, env)
+    if supports_lockstep(env.config, policy):
+        return None
+    config, network = env.config, getattr(policy, "network", None)
+    seeds = [SEED_OFFSET + k for k in range(trials)]
+    run_lockstep(config, policy, list(range(trials)), batch_size)  # warm-up, other seeds
+    counter = FlopCounterMode(display=False, custom_mapping=FLOP_FORMULAS)
+    with counter:
+        counted = run_lockstep(config, policy, seeds, batch_size)
+    flops = int(counter.get_total_flops())
+    first: dict = {}
+    act_batch = policy.act_batch
+
+    def recording(robot, humans, **kwargs):  # the kernels of the first, full-batch call
+        if not first:
+            first["calls"] = record_kernels(lambda: act_batch(robot, humans, **kwargs))
+            first["trials"] = len(robot)
+        return act_batch(robot, humans, **kwargs)
+
+    policy.act_batch = recording
+    run_lockstep(config, policy, seeds[:batch_size], batch_size)
+    policy.act_batch = act_batch
+    floor_s = replay_seconds(first["calls"], repeats=50) / first["trials"] if flops else None
+    timer = ForwardTimer(network) if isinstance(network, torch.nn.Module) else None
+    start = time.perf_counter()
+    rows = run_lockstep(config, policy, seeds, batch_size)
+    episode_s = time.perf_counter() - start
+    forward_s = timer.seconds if timer is not None else 0.0
+    if timer is not None:
+        timer.restore()
+    if [r["steps"] for r in rows] != [r["steps"] for r in counted]:
+        raise RuntimeError(f"{name}: the counted and the timed lockstep passes differ")
+    decisions = sum(r["steps"] for r in rows)
+    return {"policy": name, "n_humans": n_humans, "episodes": trials, "decisions": decisions,
+            "batch_size": batch_size,
+            "forward_flops": flops // decisions if flops else 0,
+            "reference_flops": None,
+            "forward_ms": 1e3 * forward_s / decisions,
+            "forward_gflops": flops / forward_s / 1e9 if flops and forward_s > 0 else None,
+            "floor_ms": 1e3 * floor_s if floor_s else None,
+            "floor_gflops": flops / decisions / floor_s / 1e9 if floor_s else None,
+            "floor_fraction": (floor_s * decisions / forward_s
+                               if floor_s and forward_s > 0 else None),
+            "episode_ms": 1e3 * episode_s / trials,
+            "decision_ms": 1e3 * episode_s / decisions,
+            "overhead_fraction": 1.0 - forward_s / episode_s,
+            "success": sum(r["outcome"] == "success" for r in rows) / trials}
 
 
 def main() -> None:
@@ -178,32 +243,48 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=POLICIES)
+    parser.add_argument("--batch-size", type=int, default=1,
+                        help="also measure trials in lockstep, this many at a time (> 1)")
+    parser.add_argument("--lockstep-trials", type=int, default=16,
+                        help="trials per lockstep cell")
     parser.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/eval_speed.json")
     args = parser.parse_args()
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.batch_size < 1 or args.lockstep_trials < args.batch_size:
+        parser.error(f"--batch-size must be >= 1 and --lockstep-trials at least it, got "
+                     f"{args.batch_size} and {args.lockstep_trials}")
     torch.set_num_threads(1)
     steal = StealMeter()
     load_before = os.getloadavg()
     rows = []
-    print(f"{'policy':<14}{'N':>3}{'GEMM':>8}{'fwd GF/s':>10}{'ratio':>7}{'MFLOP':>8}"
+    print(f"{'policy':<14}{'N':>3}{'B':>3}{'GEMM':>8}{'fwd GF/s':>10}{'ratio':>7}{'MFLOP':>8}"
           f"{'ref MFLOP':>10}{'fwd ms':>8}{'floor ms':>9}{'ep ms':>9}{'overhead':>9}")
     for n in args.sizes:
         for name in args.policies:
-            rates = gemm_rates()  # beside each cell: load changes during the run
-            gemm = max(rates.values())
-            row = {**measure(name, n, args.episodes), "gemm_gflops": gemm,
-                   "gemm_gflops_by_library": rates}
-            rate = row["forward_gflops"]
-            row["forward_to_gemm"] = rate / gemm if rate else None
-            rows.append(row)
-            print(f"{name:<14}{n:>3}{gemm:>8.1f}"
-                  f"{(rate or 0):>10.1f}{(row['forward_to_gemm'] or 0):>7.2f}"
-                  f"{row['forward_flops'] / 1e6:>8.2f}{row['reference_flops'] / 1e6:>10.2f}"
-                  f"{row['forward_ms']:>8.3f}{(row['floor_ms'] or 0):>9.3f}"
-                  f"{row['episode_ms']:>9.1f}"
-                  f"{row['overhead_fraction']:>9.2f}", flush=True)
+            cells = [functools.partial(measure, name, n, args.episodes)]
+            if args.batch_size > 1:
+                cells.append(functools.partial(measure_lockstep, name, n,
+                                               args.lockstep_trials, args.batch_size))
+            for cell in cells:
+                rates = gemm_rates()  # beside each cell: load changes during the run
+                gemm = max(rates.values())
+                measured = cell()
+                if measured is None:  # no lockstep for this policy
+                    continue
+                row = {**measured, "gemm_gflops": gemm, "gemm_gflops_by_library": rates}
+                rate = row["forward_gflops"]
+                row["forward_to_gemm"] = rate / gemm if rate else None
+                rows.append(row)
+                print(f"{name:<14}{n:>3}{row['batch_size']:>3}{gemm:>8.1f}"
+                      f"{(rate or 0):>10.1f}{(row['forward_to_gemm'] or 0):>7.2f}"
+                      f"{row['forward_flops'] / 1e6:>8.2f}"
+                      f"{(row['reference_flops'] or 0) / 1e6:>10.2f}"
+                      f"{row['forward_ms']:>8.3f}{(row['floor_ms'] or 0):>9.3f}"
+                      f"{row['episode_ms']:>9.1f}"
+                      f"{row['overhead_fraction']:>9.2f}", flush=True)
     result = {"benchmark": "eval_speed", "threads": 1, "episodes": args.episodes,
+              "batch_size": args.batch_size, "lockstep_trials": args.lockstep_trials,
               "machine": platform.machine(), "processor": platform.processor(),
               "cpu_count": os.cpu_count(), "torch": torch.__version__,
               "loadavg_before": load_before, "loadavg_after": os.getloadavg(),

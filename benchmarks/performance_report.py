@@ -125,37 +125,49 @@ def evaluation_section(ev: dict) -> list[str]:
            "allow, the ceiling of the forward without changing them, and *kernels / "
            "forward* the share of the forward they take.", ""]
     out[-2] += _gemm_sentence(rows)
+    lockstep = sorted({r.get("batch_size", 1) for r in rows} - {1})
+    if lockstep:
+        out[-2] += (f" Rows with B = {', '.join(map(str, lockstep))} run "
+                    f"{ev.get('lockstep_trials', '?')} trials that many at a time in lockstep, "
+                    "as the study's tests do (`batch_size`), each step's B x 81 candidates "
+                    "scored in one network pass; their figures are per trial decision, their "
+                    "kernels those of one full-batch call. B = 1 is one trial at a time.")
     table = []
     for r in rows:
         learned = r["forward_flops"] > 0
-        table.append([r["policy"], str(r["n_humans"]), f"{r['gemm_gflops']:.1f}",
+        literal = r.get("reference_flops")
+        table.append([r["policy"], str(r["n_humans"]), str(r.get("batch_size", 1)),
+                      f"{r['gemm_gflops']:.1f}",
                       f"{r['forward_flops'] / 1e6:.1f}" if learned else "–",
-                      f"{r['reference_flops'] / 1e6:.1f}" if learned else "–",
+                      f"{literal / 1e6:.1f}" if learned and literal else "–",
                       f"{r['forward_ms']:.3f}" if learned else "–",
                       f"{r['forward_gflops']:.1f}" if learned else "–",
                       f"{r['forward_to_gemm']:.2f}" if learned else "–",
                       _ratio(r.get("floor_gflops"), r["gemm_gflops"]) if learned else "–",
                       _ratio(r.get("floor_fraction")) if learned else "–",
                       f"{r['episode_ms']:.1f}", f"{r['overhead_fraction']:.2f}"])
-    out += _table(["policy", "N", "GEMM GFLOP/s", "MFLOP executed", "MFLOP literal",
+    out += _table(["policy", "N", "B", "GEMM GFLOP/s", "MFLOP executed", "MFLOP literal",
                    "forward ms", "forward GFLOP/s", "forward / GEMM", "kernels / GEMM",
                    "kernels / forward", "episode ms", "overhead"], table)
     out += ["", "(Each benchmark records the 1-minute load average at its start: a lagging "
             "mean, still high a few seconds after the study's trainings were paused.)"]
-    at = {r["policy"]: r for r in rows if r["n_humans"] == TARGET_N}
+    at = {(r["policy"], r.get("batch_size", 1)): r for r in rows if r["n_humans"] == TARGET_N}
     out += ["", f"Targets at {TARGET_N} humans:", ""]
     for policy in ("sarl", "lstm_rl_value", "lstm_rl"):
-        if policy in at:
-            r = at[policy]
-            line = (f"* {policy}: forward / GEMM "
+        for batch in [1, *lockstep]:
+            if (policy, batch) not in at:
+                continue
+            r = at[(policy, batch)]
+            how = "one trial at a time" if batch == 1 else f"{batch} trials in lockstep"
+            line = (f"* {policy}, {how}: forward / GEMM "
                     f"{_verdict(r['forward_to_gemm'], FORWARD_TARGET, True)}, overhead "
                     f"{_verdict(r['overhead_fraction'], OVERHEAD_TARGET, False)}")
             if r.get("floor_gflops"):
                 line += (f"; its kernels alone, at their shapes, run at "
                          f"{r['floor_gflops'] / r['gemm_gflops']:.2f} of the GEMM rate")
             out.append(line)
-    if "sarl" in at:
-        r = at["sarl"]
+    if ("sarl", 1) in at:
+        r = at[("sarl", 1)]
         out.append(f"* SARL executes {r['forward_flops'] / r['reference_flops']:.0%} of the "
                    f"literal network's FLOPs per decision ({r['forward_flops'] / 1e6:.1f} vs "
                    f"{r['reference_flops'] / 1e6:.1f} MFLOP).")

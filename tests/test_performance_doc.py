@@ -60,3 +60,20 @@ def test_card_wall_times_read_the_generated_line(tmp_path):
     (tmp_path / "notes").mkdir()
     (tmp_path / "notes" / "MODEL_CARD.md").write_text("* **Wall time**: 1.0 min\n")
     assert report.card_wall_times(tmp_path) == [("sarl_cc_orca_n5_s0", "sarl", 93.7)]
+
+
+def test_lockstep_rows_get_their_own_line_and_target(tmp_path):
+    report = _report()
+    data = copy.deepcopy(report.load())
+    sarl = next(r for r in data["eval_speed"]["rows"]
+                if r["policy"] == "sarl" and r["n_humans"] == report.TARGET_N
+                and r.get("batch_size", 1) == 1)
+    data["eval_speed"]["lockstep_trials"] = 16
+    data["eval_speed"]["rows"].append({**sarl, "batch_size": 8, "reference_flops": None,
+                                       "forward_to_gemm": 0.72, "overhead_fraction": 0.1})
+    page = report.render(data, report.card_wall_times())
+    assert "* sarl, 8 trials in lockstep: forward / GEMM 0.72 (meets ≥ 0.70), overhead " \
+           "0.10 (meets ≤ 0.20)" in page
+    assert "* sarl, one trial at a time: forward / GEMM" in page
+    assert "Rows with B = 8 run 16 trials that many at a time in lockstep" in page
+    assert f"| sarl | {report.TARGET_N} | 8 |" in page

@@ -117,3 +117,13 @@ def test_plan_prints_the_prediction_from_the_given_rates(tmp_path, capsys):
     parallel = jobs[0].parallel
     assert f"{30 * 5 * 3.0 / parallel / 60:.0f} min with the study's jobs at once" in out
     assert "150 test episodes" in out
+
+
+def test_lockstep_rows_of_eval_speed_are_not_the_plans_rates():
+    from socialzoo.experiments.study_time import episode_rates
+
+    with_lockstep = {"rows": [*EVAL["rows"],
+                              {"policy": "sarl", "n_humans": 5, "episode_ms": 10.0,
+                               "batch_size": 8}]}
+    assert episode_rates(with_lockstep) == episode_rates(EVAL)
+    assert episode_rates(with_lockstep)["sarl"][0] == (5, 1.0)

@@ -93,6 +93,8 @@ def episode_rates(eval_speed: Mapping) -> dict[str, list[tuple[int, float]]]:
     ``eval_speed.json`` payload."""
     rates: dict[str, list[tuple[int, float]]] = {}
     for row in eval_speed.get("rows", []):
+        if row.get("batch_size", 1) != 1:  # lockstep rows: the serial rates calibrate this
+            continue
         ms = row.get("episode_ms")
         if ms is None or not ms > 0:
             raise ValueError(f"eval_speed row {row.get('policy')!r} at N = "
