@@ -10,6 +10,7 @@ host with the study's background trainings paused:
         --json docs/performance/concurrency.json
     python benchmarks/forward_variants.py --json docs/performance/forward_variants.json
     python benchmarks/decision_agreement.py --json docs/performance/decision_agreement.json
+    python benchmarks/eval_speed.py --batch-size 8 --json docs/performance/eval_speed_lockstep.json
     python benchmarks/full_runs.py <finished run dirs> --json docs/performance/full_runs.json
     python benchmarks/performance_report.py            # rewrites docs/performance.md
     python benchmarks/performance_report.py --check    # exit 1 if the page is stale
@@ -32,7 +33,7 @@ PAGE = ROOT / "docs/performance.md"
 CARDS = ROOT / "checkpoints/study"
 FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants",
          "decision_agreement")
-OPTIONAL_FILES = ("full_runs",)  # read when present
+OPTIONAL_FILES = ("full_runs", "eval_speed_lockstep")  # read when present
 #: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
 FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
 AGREEMENT_TARGET = 0.999
@@ -111,9 +112,11 @@ def _ratio(value: float | None, over: float = 1.0) -> str:
     return "–" if value is None else f"{value / over:.2f}"
 
 
-def evaluation_section(ev: dict) -> list[str]:
+def evaluation_section(ev: dict,
+                       title: str = "Test episodes: the decision forward against the GEMM rate"
+                       ) -> list[str]:
     rows = ev["rows"]
-    out = ["## Test episodes: the decision forward against the GEMM rate", "",
+    out = [f"## {title}", "",
            f"`benchmarks/eval_speed.py`, {ev['episodes']} test episodes per cell (CC, HSFM "
            f"humans, robot visible, seeds 1000 + k, one thread); {_host(ev)}. *Executed* FLOPs "
            "are the matrix products torch runs for one decision; *literal* those of the "
@@ -172,6 +175,31 @@ def evaluation_section(ev: dict) -> list[str]:
                    f"literal network's FLOPs per decision ({r['forward_flops'] / 1e6:.1f} vs "
                    f"{r['reference_flops'] / 1e6:.1f} MFLOP).")
     return out + [""]
+
+
+def lockstep_forward_section(ev: dict) -> list[str]:
+    """The forward one trial at a time beside it in lockstep (``eval_speed --batch-size``),
+    measured in one run: does scoring B trials' candidates in one pass bring it nearer the
+    GEMM rate?"""
+    if not ev.get("rows"):
+        return []
+    out = evaluation_section(ev, "Test episodes in lockstep: the forward at B x 81 "
+                                 "candidates")
+    cells = {(r["policy"], r["n_humans"], r.get("batch_size", 1)): r for r in ev["rows"]}
+    batch = ev.get("batch_size")
+    one, many = cells.get(("sarl", TARGET_N, 1)), cells.get(("sarl", TARGET_N, batch))
+    if one and many and one.get("floor_ms") and many.get("floor_ms"):
+        out.insert(len(out) - 1, (
+            f"At {TARGET_N} humans, SARL's kernels per trial decision take "
+            f"{one['floor_ms']:.3f} ms one trial at a time and {many['floor_ms']:.3f} ms "
+            f"with {batch} trials in one pass ({many['floor_ms'] / one['floor_ms']:.2f}x): "
+            + ("on this host the batched products run slower per candidate, not nearer the "
+               "GEMM rate, so lockstep's gain is in the env and Python, not in the forward "
+               "(see \"Trials in lockstep\" below)."
+               if many["floor_ms"] > one["floor_ms"] else
+               "the batched products run faster per candidate, nearer the GEMM rate.")))
+        out.insert(len(out) - 1, "")
+    return out
 
 
 def agreement_section(da: dict) -> list[str]:
@@ -402,6 +430,7 @@ def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
              "(they write `benchmarks/results/`, which `python -m socialzoo.study plan` "
              "reads).", ""]
     lines += evaluation_section(data["eval_speed"])
+    lines += lockstep_forward_section(data.get("eval_speed_lockstep") or {})
     lines += agreement_section(data["decision_agreement"])
     lines += lockstep_section(data["lockstep_speed"])
     lines += variants_section(data["forward_variants"])

@@ -77,3 +77,25 @@ def test_lockstep_rows_get_their_own_line_and_target(tmp_path):
     assert "* sarl, one trial at a time: forward / GEMM" in page
     assert "Rows with B = 8 run 16 trials that many at a time in lockstep" in page
     assert f"| sarl | {report.TARGET_N} | 8 |" in page
+
+
+def test_the_lockstep_forward_section_reads_its_own_run():
+    report = _report()
+    assert report.lockstep_forward_section({}) == []
+
+    def row(batch, floor_ms):
+        return {"policy": "sarl", "n_humans": report.TARGET_N, "batch_size": batch,
+                "gemm_gflops": 100.0, "forward_flops": 1e8, "reference_flops": 1.2e8,
+                "forward_ms": 1.0, "forward_gflops": 100.0, "forward_to_gemm": 0.5,
+                "floor_ms": floor_ms, "floor_gflops": 1e8 / floor_ms / 1e6,
+                "floor_fraction": floor_ms, "episode_ms": 100.0, "overhead_fraction": 0.2}
+
+    ev = {"episodes": 5, "batch_size": 8, "lockstep_trials": 16, "rows": [row(1, 0.9),
+                                                                          row(8, 1.35)]}
+    text = "\n".join(report.lockstep_forward_section(ev))
+    assert text.startswith("## Test episodes in lockstep")
+    assert "take 0.900 ms one trial at a time and 1.350 ms with 8 trials in one pass " \
+           "(1.50x): on this host the batched products run slower" in text
+    ev["rows"][1] = row(8, 0.6)
+    assert "the batched products run faster per candidate" in \
+        "\n".join(report.lockstep_forward_section(ev))
