@@ -90,8 +90,9 @@ def test_the_lockstep_forward_section_reads_its_own_run():
                 "floor_ms": floor_ms, "floor_gflops": 1e8 / floor_ms / 1e6,
                 "floor_fraction": floor_ms, "episode_ms": 100.0, "overhead_fraction": 0.2}
 
-    ev = {"episodes": 5, "batch_size": 8, "lockstep_trials": 16, "rows": [row(1, 0.9),
-                                                                          row(8, 1.35)]}
+    ev = {"episodes": 5, "batch_size": 8, "lockstep_trials": 16, "loadavg_before": [1.0],
+          "cpu_count": 2, "machine": "x86_64", "torch": "2.13.0", "steal_fraction": 0.0,
+          "rows": [row(1, 0.9), row(8, 1.35)]}
     text = "\n".join(report.lockstep_forward_section(ev))
     assert text.startswith("## Test episodes in lockstep")
     assert "take 0.900 ms one trial at a time and 1.350 ms with 8 trials in one pass " \
