@@ -34,8 +34,9 @@ final_eval_episodes: ${sz.scaled:100,${scale}}
 study:
   train_dir: runs/study/scale${scale}/train
   # Local jobs at once: one per core. A run is a learner and a collector process, yet two
-  # runs on two cores trained 1.5x the RL episodes per hour of one run alone (which gains
-  # 6 % from a second learner thread): benchmarks/concurrency.py, docs/performance.md.
+  # runs on two cores trained 1.35-1.6x the RL episodes per hour of one run alone, and a
+  # second learner thread does not pay (0.65-0.9x): benchmarks/concurrency.py,
+  # docs/performance.md.
   jobs: ${sz.jobs:1}
   cpus_per_job: 1              # SLURM cpus_per_task / Ray num_cpus
   mem_gb: 8

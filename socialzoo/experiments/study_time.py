@@ -16,7 +16,8 @@ A job already under way counts for the part it has left. Jobs of one kind that r
 once (``study.jobs``: one test and one training per core by default) take their summed
 time divided by the speed-up of K at once: ``benchmarks/concurrency.py`` measures it on
 the host (K concurrent jobs' summed throughput over one job's; two SARL trainings on two
-cores measured 1.5x, not 2x, since a training run is a learner and a collector process);
+cores measured 1.35-1.6x, not 2x, since a training run is a learner and a collector
+process);
 where it was not measured for K jobs, K is assumed (every job has the cores it is given).
 A job is never split, so the wall time is at least the longest job's own time: one
 training left takes its whole run, whatever ``study.jobs`` says.
