@@ -93,14 +93,16 @@ def onednn_faster() -> bool:
 
 
 def _layout(t: torch.Tensor) -> tuple:
-    return tuple(t.shape), t.stride()
+    return t.shape, t.stride()
 
 
 def _use_onednn(key: tuple, tensor: torch.Tensor, aten, onednn) -> bool:
     """Whether this product runs on oneDNN, decided once per ``key`` (``aten`` /
     ``onednn``: callables computing its result each way, without side effects): in "auto"
-    mode where oneDNN is faster on this host and the two results are identical."""
-    if products_mode() == "aten" or tensor.device.type != "cpu" or tensor.dtype != torch.float32:
+    mode where oneDNN is faster on this host and the two results are identical. (On the
+    hot path: about a microsecond per call.)"""
+    if (_mode or products_mode()) == "aten" or not tensor.is_cpu \
+            or tensor.dtype is not torch.float32:
         return False
     key = (*key, torch.get_num_threads())
     use = _verified.get(key)
