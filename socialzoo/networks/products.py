@@ -101,8 +101,11 @@ def _use_onednn(key: tuple, tensor: torch.Tensor, aten, onednn) -> bool:
     ``onednn``: callables computing its result each way, without side effects): in "auto"
     mode where oneDNN is faster on this host and the two results are identical. (On the
     hot path: about a microsecond per call.)"""
-    if (_mode or products_mode()) == "aten" or not tensor.is_cpu \
-            or tensor.dtype is not torch.float32:
+    if (
+        (_mode or products_mode()) == "aten"
+        or not tensor.is_cpu
+        or tensor.dtype is not torch.float32
+    ):
         return False
     key = (*key, torch.get_num_threads())
     use = _verified.get(key)
