@@ -23,7 +23,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from socialzoo.utils.io import atomic_write_text
-from socialzoo.utils.run_dirs import recorded_commit
+from socialzoo.utils.run_dirs import recorded_commit, trained_seconds
 
 POLICY_NAMES = {"cadrl": "CADRL", "sarl": "SARL", "lstm_rl": "LSTM-RL (actor-critic)",
                 "lstm_rl_value": "LSTM-RL (value-based)"}
@@ -94,8 +94,7 @@ def model_card(run_dir: str | os.PathLike, shipped_as: str | os.PathLike) -> str
     n, seed = config.get("n_humans", "?"), config.get("seed", "?")
     env = config.get("env") or {}
     timings = summary.get("timings_s") or {}
-    wall = sum(v for k, v in timings.items() if isinstance(v, int | float)
-               and k not in ("total_this_session", "cpu_steal_fraction_this_session"))
+    wall = trained_seconds(timings)
     final = summary.get("final_evaluation") or {}
     checkpoint = Path(shipped_as) / "best.pt"
     humans = f"{n} {MODEL_NAMES.get(model, model)} human" + ("" if n == 1 else "s")

@@ -73,6 +73,28 @@ class RunLocked(RuntimeError):
 
 # --------------------------------------------------------------------------- values
 
+def run_name(checkpoint: str) -> str:
+    """The trained run a checkpoint belongs to: ``<run>/checkpoints/best.pt`` (a train run)
+    or ``<run>/best.pt`` (a shipped policy); ``""`` for none. Either separator is read."""
+    if not checkpoint:
+        return ""
+    parts = checkpoint.replace("\\", "/").split("/")[:-1]
+    if len(parts) >= 2 and parts[-1] == "checkpoints":
+        return parts[-2]
+    return parts[-1] if parts else ""
+
+
+#: ``summary.json`` timings that are no phase of the run (a session's total, a fraction).
+_NOT_PHASES = ("total_this_session", "cpu_steal_fraction_this_session")
+
+
+def trained_seconds(timings: Mapping[str, Any]) -> float:
+    """A run's seconds of training from its ``summary.json`` ``timings_s``: its phases
+    summed over every resumed session (``total_this_session`` is only the last one's)."""
+    return sum(v for k, v in timings.items()
+               if k not in _NOT_PHASES and isinstance(v, int | float))
+
+
 def canonical(value: Any) -> Any:
     """``value`` as plain JSON values with one spelling per number: mappings (keys as
     strings), lists, strings, bools, None, floats (every non-bool number; NaN as "nan")."""

@@ -9,10 +9,10 @@ import re
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import PurePosixPath
 from typing import Any
 
 from socialzoo.metrics import SUCCESS_ONLY_METRICS, t_quantile_975
+from socialzoo.utils.run_dirs import run_name
 
 TRAINED = ("cadrl", "lstm_rl", "lstm_rl_value", "sarl")
 BASELINES = ("bp", "ssp", "orca")
@@ -182,12 +182,7 @@ def train_run(row: Row) -> str:
     """The training run a row's policy comes from: its ``train_run`` column (per-setting
     rows) or the run of its ``checkpoint`` (``<run>/checkpoints/best.pt`` or
     ``<run>/best.pt``); ``""`` for a baseline."""
-    run = _key(row, "train_run")
-    checkpoint = _key(row, "checkpoint")
-    if run or not checkpoint:
-        return run
-    parent = PurePosixPath(checkpoint.replace("\\", "/")).parent
-    return parent.parent.name if parent.name == "checkpoints" else parent.name
+    return _key(row, "train_run") or run_name(_key(row, "checkpoint"))
 
 
 def train_seed(row: Row) -> int | None:

@@ -16,7 +16,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from socialzoo.experiments.study.plan import _csv_rows, _read_json
-from socialzoo.utils.run_dirs import recorded_commit
+from socialzoo.utils.run_dirs import recorded_commit, run_name, trained_seconds
 
 log = logging.getLogger(__name__)
 
@@ -208,11 +208,7 @@ def _train_row(run_dir: Path, summary: dict, config: dict) -> dict:
             "final_episodes": final.get("episodes", 0),
             **{f"final_{k}": final.get(k) for k in ("success", "collision", "timeout",
                                                      "return")},
-            # cumulative over resumed sessions (total_this_session is only the last one;
-            # the steal fraction is no time)
-            "wall_s": sum(v for k, v in timings.items()
-                          if k not in ("total_this_session", "cpu_steal_fraction_this_session")
-                          and isinstance(v, int | float))}
+            "wall_s": trained_seconds(timings)}
 
 
 def _write_table(path: Path, columns: Sequence[str], rows: Iterable[Mapping]) -> None:
@@ -239,15 +235,6 @@ EPISODE_ARCHIVE = "episodes"
 _STRING_COLUMNS = ("run_dir", "policy", "checkpoint", "train_scenario", "train_human_model",
                    "scenario", "human_model", "outcome", "setting_hash")
 _INT_COLUMNS = ("n_humans", "trial", "seed", "steps")
-
-
-def run_name(checkpoint: str) -> str:
-    """The trained run a checkpoint belongs to: ``<run>/checkpoints/best.pt`` (a train run)
-    or ``<run>/best.pt`` (a shipped policy); ``""`` for none."""
-    if not checkpoint:
-        return ""
-    parent = Path(checkpoint).parent
-    return parent.parent.name if parent.name == "checkpoints" else parent.name
 
 
 def parse_episode(raw: Mapping[str, str]) -> dict[str, Any]:
