@@ -173,3 +173,18 @@ def _routing(mode: str, faster: bool):
         yield
     finally:
         products._mode, products._verified, products.onednn_faster = saved
+
+
+@needs_onednn
+def test_autocast_reaches_products_verified_in_float32(monkeypatch):
+    """A layout routed to oneDNN in float32 still runs in bfloat16 under CPU autocast
+    (oneDNN's linear is not an autocast operator: it would silently stay float32)."""
+    monkeypatch.setattr(products, "onednn_faster", lambda: True)
+    products.set_products("auto")
+    x, w, b = torch.ones(8, 4), torch.ones(6, 4), torch.zeros(6)
+    assert products.linear(x, w, b).dtype is torch.float32
+    assert list(products._verified.values()) == [True]  # this layout now goes to oneDNN
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        assert products.linear(x, w, b, relu=True).dtype is torch.bfloat16
+        assert products.mm(x, w.t()).dtype is torch.bfloat16
+    assert products.linear(x, w, b).dtype is torch.float32  # and back on oneDNN after

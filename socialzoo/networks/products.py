@@ -100,11 +100,14 @@ def _use_onednn(key: tuple, tensor: torch.Tensor, aten, onednn) -> bool:
     """Whether this product runs on oneDNN, decided once per ``key`` (``aten`` /
     ``onednn``: callables computing its result each way, without side effects): in "auto"
     mode where oneDNN is faster on this host and the two results are identical. (On the
-    hot path: about a microsecond per call.)"""
+    hot path: about a microsecond per call.) Under CPU autocast (the bfloat16 forward of
+    :mod:`socialzoo.networks.precision`) every product stays on aten, which autocast
+    casts: oneDNN's linear is not an autocast operator and would run in float32."""
     if (
         (_mode or products_mode()) == "aten"
         or not tensor.is_cpu
         or tensor.dtype is not torch.float32
+        or torch.is_autocast_enabled("cpu")
     ):
         return False
     key = (*key, torch.get_num_threads())
