@@ -11,6 +11,13 @@ shipped evaluation against restructurings that compute the same values:
   - ``trace``: the training pass that keeps its intermediates (the inference path
     until ``infer`` replaced it; more large temporaries);
   - ``chunked``: the 81 candidates in 3 passes of 27 (a smaller working set per pass);
+  - ``compiled``: ``torch.compile`` (inductor) of the ``aten`` path, which fuses the
+    elementwise passes between the products into generated C++ (it cannot lower oneDNN's
+    linear); only where a C++ compiler is on the PATH;
+  - ``bfloat16``: the policies' off-by-default ``precision="bfloat16"`` (the products under
+    CPU autocast), and ``bfloat16_weights``: a bfloat16 copy of the network, activations
+    kept in bfloat16 between the products; both only on hosts with native bfloat16
+    (:func:`socialzoo.networks.precision.native_bfloat16`);
 * LSTM-RL (``nn.LSTM``, which runs oneDNN's fused RNN layer) against ``unrolled``: the
   input projection of all N steps as one matrix product, then N steps of one recurrent
   product and the gate arithmetic.
@@ -24,9 +31,12 @@ and the largest absolute difference of the outputs. Writes JSON with the load av
 from __future__ import annotations
 
 import argparse
+import copy
+import functools
 import json
 import os
 import platform
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -35,6 +45,7 @@ import torch
 
 from socialzoo.networks import products
 from socialzoo.networks.lstm_rl import LSTMRLValueNet
+from socialzoo.networks.precision import forward_precision, native_bfloat16
 from socialzoo.networks.sarl import SARLValueNet
 from socialzoo.utils.io import atomic_write_text
 from socialzoo.utils.machine import StealMeter, gemm_gflops
@@ -50,6 +61,20 @@ def sarl_aten(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
         return net.infer(states)[0]
     finally:
         products.set_products("auto")
+
+
+def sarl_compiled(net: SARLValueNet) -> Callable[[torch.Tensor], torch.Tensor] | None:
+    """``torch.compile`` of :func:`sarl_aten` (compiled on first call); None without a
+    C++ compiler for inductor's CPU code."""
+    if shutil.which("c++") is None and shutil.which("g++") is None:
+        return None
+    return torch.compile(functools.partial(sarl_aten, net), dynamic=False)
+
+
+def sarl_bfloat16(net: SARLValueNet, states: torch.Tensor) -> torch.Tensor:
+    """The shipped evaluation with ``precision="bfloat16"``: its products under autocast."""
+    with forward_precision("bfloat16", states.device):
+        return net.infer(states)[0].float()
 
 
 def sarl_chunked(net: SARLValueNet, states: torch.Tensor, chunk: int = 27) -> torch.Tensor:
@@ -112,8 +137,15 @@ def main() -> None:
     lstm = lstm_rl.trunk.lstm
     generator = torch.Generator().manual_seed(0)
     rows = []
-    print(f"{'network':8s} {'N':>3s} {'variant':9s} {'ms':>7s} {'speed-up':>8s} "
+    print(f"{'network':8s} {'N':>3s} {'variant':16s} {'ms':>7s} {'speed-up':>8s} "
           f"{'max |diff|':>10s}")
+    compiled = sarl_compiled(sarl)
+    bf16 = native_bfloat16(torch.device("cpu"))
+    sarl_bf16 = copy.deepcopy(sarl).to(torch.bfloat16)
+    if compiled is None:
+        print("no C++ compiler on the PATH: the compiled variant is left out")
+    if not bf16:
+        print("this CPU has no native bfloat16: the bfloat16 variants are left out")
     with torch.inference_mode():
         for n in args.sizes:
             states = candidates(n, generator)
@@ -121,6 +153,12 @@ def main() -> None:
                         "aten": lambda s=states: sarl_aten(sarl, s),
                         "trace": lambda s=states: sarl.trace(s).value,
                         "chunked": lambda s=states: sarl_chunked(sarl, s)}
+            if compiled is not None:
+                sarl_fns["compiled"] = lambda s=states: compiled(s)
+            if bf16:
+                sarl_fns["bfloat16"] = lambda s=states: sarl_bfloat16(sarl, s)
+                half = states.bfloat16()
+                sarl_fns["bfloat16_weights"] = lambda s=half: sarl_bf16.infer(s)[0].float()
             lstm_fns = {"shipped": lambda s=states: lstm(s)[1][0][-1],
                         "unrolled": lambda s=states: lstm_unrolled(lstm, s)}
             for network, fns in (("sarl", sarl_fns), ("lstm_rl", lstm_fns)):
@@ -132,7 +170,7 @@ def main() -> None:
                            "speedup": seconds["shipped"] / seconds[variant],
                            "max_abs_diff": float((fn() - reference).abs().max())}
                     rows.append(row)
-                    print(f"{network:8s} {n:3d} {variant:9s} {row['ms']:7.3f} "
+                    print(f"{network:8s} {n:3d} {variant:16s} {row['ms']:7.3f} "
                           f"{row['speedup']:8.2f} {row['max_abs_diff']:10.1e}")
     payload = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                            "torch": torch.__version__, "torch_threads": 1,

@@ -10,6 +10,8 @@ host with the study's background trainings paused:
         --json docs/performance/concurrency.json
     python benchmarks/forward_variants.py --json docs/performance/forward_variants.json
     python benchmarks/decision_agreement.py --json docs/performance/decision_agreement.json
+    python benchmarks/decision_agreement.py --against bfloat16 --trials 5 \\
+        --json docs/performance/decision_agreement_bfloat16.json
     python benchmarks/eval_speed.py --batch-size 8 --json docs/performance/eval_speed_lockstep.json
     python benchmarks/full_runs.py <finished run dirs> --json docs/performance/full_runs.json
     python benchmarks/performance_report.py            # rewrites docs/performance.md
@@ -33,7 +35,8 @@ PAGE = ROOT / "docs/performance.md"
 CARDS = ROOT / "checkpoints/study"
 FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants",
          "decision_agreement")
-OPTIONAL_FILES = ("full_runs", "eval_speed_lockstep")  # read when present
+OPTIONAL_FILES = ("full_runs", "eval_speed_lockstep", "decision_agreement_bfloat16")
+# (read when present)
 #: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
 FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
 AGREEMENT_TARGET = 0.999
@@ -222,6 +225,41 @@ def agreement_section(da: dict) -> list[str]:
                   f"action ({share:.3%}; {met} ≥ {AGREEMENT_TARGET:.1%}).", ""]
 
 
+def bfloat16_section(da: dict, fv: dict) -> list[str]:
+    """The off-by-default bfloat16 forward: its speed (``forward_variants``) and whether it
+    keeps the decisions (``decision_agreement --against bfloat16``); empty without them."""
+    speed = [r for r in fv["rows"] if r["variant"] == "bfloat16"]
+    if not da or not speed:
+        return []
+    rows = da["rows"]
+    out = ["## bfloat16: an option, not a lever", "",
+           "The learned policies' `precision=\"bfloat16\"` (off by default, refused on "
+           "hosts without native bfloat16) runs the forward's products in bfloat16. Its "
+           "speed against the shipped float32 path (*Levers measured* above): "
+           + ", ".join(f"{r['speedup']:.2f}x at {r['n_humans']} humans" for r in speed)
+           + ". Whether it keeps the decisions: `benchmarks/decision_agreement.py --against "
+           f"bfloat16` plays {rows[0]['trials']} test episodes per setting with the shipped "
+           f"SARL (`{da['checkpoint']}`, float32 deciding) and scores every decision's 81 "
+           "candidates teacher-forced in bfloat16 too.", ""]
+    table = [[f"{r['scenario'].upper()}, {r['human_model'].upper()}", str(r["n_humans"]),
+              str(r["decisions"]), str(r["same_action"]), f"{r['max_value_diff']:.1e}",
+              f"{max(r['disagreement_top2_gaps']):.1e}" if r["disagreement_top2_gaps"]
+              else "–"] for r in rows]
+    out += _table(["setting", "N", "decisions", "same action", "max value diff",
+                   "largest top-2 gap of the differing ones"], table)
+    share = da["same_action"] / da["decisions"]
+    met = "meets" if share >= AGREEMENT_TARGET else "misses"
+    out += ["", f"{da['same_action']:,} of {da['decisions']:,} decisions take the same action "
+            f"({share:.1%}; {met} ≥ {AGREEMENT_TARGET:.1%})."]
+    if share < AGREEMENT_TARGET:
+        out[-1] += (" bfloat16's 8-bit mantissa moves the values by up to "
+                    f"{max(r['max_value_diff'] for r in rows):.0e}, more than the margin "
+                    "between the best actions of many decisions, so it is not used for the "
+                    "study's numbers, and at these shapes it is not faster either: the "
+                    "forward stays float32.")
+    return out + [""]
+
+
 def lockstep_section(ls: dict) -> list[str]:
     rows = ls["rows"]
     out = ["## Trials in lockstep", "",
@@ -247,6 +285,7 @@ def variants_section(fv: dict) -> list[str]:
     table = [[r["network"], str(r["n_humans"]), r["variant"], f"{r['ms']:.3f}",
               f"{r['speedup']:.2f}", f"{r['max_abs_diff']:.1e}"] for r in fv["rows"]]
     out += _table(["network", "N", "variant", "ms", "speed-up", "max abs diff"], table)
+    variants = {r["variant"] for r in fv["rows"]}
     best: dict[tuple[str, int], dict] = {}
     for r in fv["rows"]:
         key = (r["network"], r["n_humans"])
@@ -261,7 +300,15 @@ def variants_section(fv: dict) -> list[str]:
             "afresh by glibc's allocator on every call. *aten* runs every product on "
             "torch's own library (MKL), as the shipped path did before "
             "`socialzoo.networks.products` routed each product to oneDNN where oneDNN is "
-            "faster on the host and gives the identical result.", "",
+            "faster on the host and gives the identical result."
+            + (" *compiled* is `torch.compile` (inductor) of the *aten* path: it fuses the "
+               "elementwise passes into generated C++ but keeps torch's own products (it "
+               "cannot lower oneDNN's linear)." if "compiled" in variants else "")
+            + (" *bfloat16* is the policies' off-by-default `precision=\"bfloat16\"` (the "
+               "products in bfloat16 under CPU autocast), *bfloat16_weights* a bfloat16 copy "
+               "of the network whose activations stay in bfloat16; their differences are "
+               "bfloat16's rounding, not summation order (see \"bfloat16\" below)."
+               if "bfloat16" in variants else ""), "",
             (f"Faster than the shipped path by over {WIN_SPEEDUP - 1:.0%} on this host: "
              + "; ".join(wins) + ". A variant "
              "that wins here is a candidate, not yet the shipped path: it has to win on the "
@@ -280,18 +327,22 @@ def training_section(ts: dict) -> list[str]:
            "same loop with autograd's gradient, *textbook* the literal network with autograd "
            "and `torch.optim.SGD`. The batch's FLOPs count the forward and backward matrix "
            "products as executed." + _gemm_sentence(list(res.values())), ""]
+    bf16 = any(r.get("ms_per_update_bfloat16") for r in res.values())
+    if bf16:
+        out[-2] += (" *bfloat16*: the autograd loop with the forward's products in bfloat16 "
+                    "under CPU autocast (measured, not shipped: training runs in float32).")
     table = []
     for policy, r in res.items():
         if "ms_per_update" not in r:
             continue
-        floor = ts["settings"]["rl_episodes"] * ts["settings"]["batches_per_episode"] \
-            * r["ms_per_update"] / 1e3 / 60
         run = r["extrapolated_full_run_min"]["process_lag1"]
         slice_ = r.get("slice")
         per_episode = ts["settings"]["batches_per_episode"] * r["ms_per_update"] / 1e3
         table.append([policy, str(r["n_humans"]), f"{r['ms_per_update']:.2f}",
                       f"{r['ms_per_update_autograd']:.2f}",
-                      f"{r['ms_per_update_plain_pytorch']:.2f}", f"{r['batch_mflop']:.1f}",
+                      f"{r['ms_per_update_plain_pytorch']:.2f}",
+                      *([_ratio(r.get("ms_per_update_bfloat16"))] if bf16 else []),
+                      f"{r['batch_mflop']:.1f}",
                       f"{r['batch_gflops']:.1f}", f"{r['gemm_gflops']:.1f}",
                       f"{r['batch_gemm_fraction']:.2f}",
                       _ratio(r.get("floor_gemm_fraction")), _ratio(r.get("floor_fraction")),
@@ -299,7 +350,8 @@ def training_section(ts: dict) -> list[str]:
                       f"{slice_['wall_s_per_episode']:.3f}" if slice_ else "–",
                       f"{slice_['wall_s_per_episode'] / per_episode:.2f}" if slice_ else "–"])
     out += _table(["policy", "humans", "learner ms/batch", "autograd ms", "textbook ms",
-                   "MFLOP/batch", "batch GFLOP/s", "GEMM GFLOP/s", "batch / GEMM",
+                   *(["bfloat16 ms"] if bf16 else []), "MFLOP/batch", "batch GFLOP/s",
+                   "GEMM GFLOP/s", "batch / GEMM",
                    "kernels / GEMM", "kernels / batch", "full run min (predicted)",
                    "RL s/episode (measured)", "measured / batches"], table)
     out += ["", "*RL s/episode (measured)*: a real run's RL episodes (`Trainer`, the process "
@@ -434,6 +486,8 @@ def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
     lines += agreement_section(data["decision_agreement"])
     lines += lockstep_section(data["lockstep_speed"])
     lines += variants_section(data["forward_variants"])
+    lines += bfloat16_section(data.get("decision_agreement_bfloat16") or {},
+                              data["forward_variants"])
     lines += training_section(data["train_speed"])
     lines += concurrency_section(data["concurrency"])
     lines += stage_section(data["train_speed"], data["concurrency"], cards,

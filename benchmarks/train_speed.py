@@ -8,7 +8,9 @@ substep 0.0125 s, the robot invisible), after a warm-up:
   for SARL, :mod:`socialzoo.rl.fused` —, momentum SGD, denormals flushed), the same loop
   with autograd's gradient instead of the hand-written one (column "autograd"), and a
   textbook PyTorch loop (the literal SARL forward, autograd, ``torch.optim.SGD``, one
-  memory sample per batch: column "plain");
+  memory sample per batch: column "plain"); on hosts with native bfloat16 also the
+  autograd loop with the forward's products in bfloat16 under CPU autocast (column
+  "bfloat16": a lever measured, not shipped: training runs in float32);
 * **rate**: the batch's FLOPs (forward and backward matrix products as executed, counted
   by :class:`torch.utils.flop_counter.FlopCounterMode`), its achieved GFLOP/s and that as
   a fraction of the host's single-thread float32 GEMM rate (measured beside it: the
@@ -53,6 +55,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from socialzoo.envs import EnvConfig
 from socialzoo.networks.checkpoint import build_network
 from socialzoo.networks.numerics import flush_denormals
+from socialzoo.networks.precision import native_bfloat16
 from socialzoo.policies.lookahead import HumanPredictor, LookaheadPlanner
 from socialzoo.rl.episodes import discounted_returns, exploration_rng, run_demonstrations
 from socialzoo.rl.lookahead import LookaheadActor
@@ -73,7 +76,7 @@ def train_env(n_humans: int) -> EnvConfig:
                      reward_mode="lookahead", action_type="discrete", human_dt=0.0125)
 
 
-UPDATE_MODES = ("learner", "autograd", "plain")
+UPDATE_MODES = ("learner", "autograd", "plain", "bfloat16")
 
 
 def value_memory(policy: str, demos) -> ValueMemory:
@@ -109,7 +112,8 @@ def bench_updates(policy: str, demos, n_updates: int,
                   mode: str = "learner") -> tuple[float, float]:
     """(wall, CPU) seconds per optimizer batch, each the best of 3 repeats, of the
     learner's loop (``mode="learner"``), the same loop with autograd's gradient
-    (``"autograd"``) or a textbook loop (``"plain"``). The CPU time is the thread's own
+    (``"autograd"``), that under bfloat16 autocast (``"bfloat16"``) or a textbook loop
+    (``"plain"``). The CPU time is the thread's own
     (``time.thread_time``): other processes sharing the cores do not inflate it."""
     if mode not in UPDATE_MODES:
         raise ValueError(f"mode must be one of {UPDATE_MODES}, got {mode!r}")
@@ -136,6 +140,11 @@ def bench_updates(policy: str, demos, n_updates: int,
         if mode == "autograd":
             def step(state, value):
                 loss.value_loss(state, value).backward()
+        elif mode == "bfloat16":
+            def step(state, value):
+                with torch.autocast("cpu", dtype=torch.bfloat16):
+                    batch_loss = loss.value_loss(state, value)
+                batch_loss.backward()
 
         def run(n):
             data = memory.sample(n, BATCH)
@@ -287,6 +296,8 @@ def main() -> None:
         update_s, update_cpu_s = bench_updates(policy, demos, args.updates)
         autograd_s, _ = bench_updates(policy, demos, args.updates, mode="autograd")
         plain_s, _ = bench_updates(policy, demos, args.updates, mode="plain")
+        bf16_s = (bench_updates(policy, demos, args.updates, mode="bfloat16")[0]
+                  if native_bfloat16(torch.device("cpu")) else None)
         flops, floor_s = batch_flops(policy, demos)
         coll = bench_collection(policy, args.episodes)
         rl_update_ep = BATCHES * update_s
@@ -299,6 +310,7 @@ def main() -> None:
             "cpu_ms_per_update": 1e3 * update_cpu_s,
             "ms_per_update_autograd": 1e3 * autograd_s,
             "ms_per_update_plain_pytorch": 1e3 * plain_s,
+            "ms_per_update_bfloat16": 1e3 * bf16_s if bf16_s else None,
             "gemm_gflops": gemm, "gemm_gflops_by_library": rates,
             "batch_mflop": flops / 1e6,
             "batch_gflops": flops / update_s / 1e9,

@@ -100,3 +100,24 @@ def test_the_lockstep_forward_section_reads_its_own_run():
     ev["rows"][1] = row(8, 0.6)
     assert "the batched products run faster per candidate" in \
         "\n".join(report.lockstep_forward_section(ev))
+
+
+def test_the_bfloat16_section_needs_both_results_and_says_whether_decisions_hold():
+    report = _report()
+    speed = {"rows": [{"network": "sarl", "n_humans": 15, "variant": "bfloat16", "ms": 1.0,
+                       "speedup": 0.98, "max_abs_diff": 3e-4}]}
+    agreement = {"checkpoint": "checkpoints/x/best.pt", "decisions": 1000, "same_action": 650,
+                 "rows": [{"scenario": "cc", "human_model": "orca", "n_humans": 15,
+                           "trials": 5, "decisions": 1000, "same_action": 650,
+                           "max_value_diff": 6.7e-3,
+                           "disagreement_top2_gaps": [1e-4, 4e-3]}]}
+    assert report.bfloat16_section({}, speed) == []
+    assert report.bfloat16_section(agreement, {"rows": []}) == []
+    text = "\n".join(report.bfloat16_section(agreement, speed))
+    assert "0.98x at 15 humans" in text
+    assert "| CC, ORCA | 15 | 1000 | 650 | 6.7e-03 | 4.0e-03 |" in text
+    assert "650 of 1,000 decisions take the same action (65.0%; misses ≥ 99.9%)" in text
+    assert "the forward stays float32" in text
+    agreement = {**agreement, "same_action": 1000}
+    text = "\n".join(report.bfloat16_section(agreement, speed))
+    assert "(100.0%; meets ≥ 99.9%)" in text and "stays float32" not in text
