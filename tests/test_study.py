@@ -657,3 +657,19 @@ def test_a_training_rows_wall_time_sums_its_phases_not_the_steal_fraction():
         "il_train": 60.0, "rl_update": 500.0, "total_this_session": 400.0,
         "cpu_steal_fraction_this_session": 0.5}}
     assert _train_row(Path("run"), summary, {})["wall_s"] == 560.0
+
+
+def test_a_test_row_names_the_training_run_in_either_checkpoint_layout(tmp_path):
+    """``<run>/checkpoints/best.pt`` (a training run) and ``<run>/best.pt`` (a shipped
+    policy) both name ``<run>``: the findings read the training seed from it."""
+    from socialzoo.experiments.study import tables
+
+    setting = {"policy": "sarl", "scenario": "cc", "human_model": "sfm", "n_humans": 5,
+               "noise": 0.0, "robot_visible": True, "trials": 1}
+    for checkpoint in ("runs/study/scale1.0/train/sarl_hs_hsfm_n5_s1/checkpoints/best.pt",
+                       "checkpoints/study/sarl_hs_hsfm_n5_s1/best.pt"):
+        row = tables._test_row(tmp_path, {"setting": {**setting, "checkpoint": checkpoint},
+                                          "episodes": 1}, {}, [])
+        assert row["train_run"] == "sarl_hs_hsfm_n5_s1"
+    row = tables._test_row(tmp_path, {"setting": setting, "episodes": 1}, {}, [])
+    assert row["train_run"] == ""

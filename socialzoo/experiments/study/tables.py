@@ -146,7 +146,7 @@ def _test_row(run_dir: Path, summary: dict, config: dict, metrics: Sequence[str]
     trials = int(setting.get("trials", config.get("trials", 0)) or 0)
     episodes = int(summary.get("episodes", 0))
     row = {"run_dir": str(run_dir), "policy": setting["policy"],
-           "train_run": Path(checkpoint).parent.parent.name if checkpoint else "",
+           "train_run": run_name(checkpoint),
            "train_scenario": first.get("train_scenario", ""),
            "train_human_model": first.get("train_human_model", ""),
            "scenario": setting["scenario"], "human_model": setting["human_model"],
