@@ -54,6 +54,8 @@ train:                 # reinforcement learning
   collector: process   # process (a worker process on the other core) | inline
   policy_lag: 1        # 1: collect episode k+1 while the updates of episode k run; 0: none
   threads: 1           # torch threads of the learner
+  # +train.precision=bfloat16: the learner's batches under bfloat16 autocast (off by default;
+  # native-bfloat16 hosts only; a separate run). Not set here, so float32 runs keep their hash.
 ac:                    # actor-critic (policy=lstm_rl only): PPO + GAE, socialzoo.rl.actor_critic
   episodes_per_batch: 16
   slots: 16            # episodes stepped together while collecting

@@ -30,6 +30,7 @@ from torch import nn
 from torchrl.objectives import LossModule
 from torchrl.objectives.utils import HardUpdate
 
+from socialzoo.networks.precision import check_precision_name, forward_precision
 from socialzoo.rl.fused import fused_loss_grad
 from socialzoo.rl.memory import TARGET_MODES
 
@@ -59,10 +60,13 @@ class ValueLoss(LossModule):
     target_value_network_params: TensorDictParams
 
     def __init__(self, value_network: nn.Module, discount: float,
-                 targets: str = "at_insert") -> None:
+                 targets: str = "at_insert", precision: str = "float32") -> None:
+        """``precision``: of :meth:`loss_and_grad`'s forward ("float32", or "bfloat16": its
+        products under autocast, the gradient by autograd; :mod:`socialzoo.networks.precision`)."""
         super().__init__()
         if targets not in TARGET_MODES:
             raise ValueError(f"targets must be one of {TARGET_MODES}, got {targets!r}")
+        self.precision = check_precision_name(precision)
         if not 0.0 < discount <= 1.0:
             raise ValueError(f"discount must be in (0, 1], got {discount!r}")
         # the network keeps its own parameters (the optimizer's); the target is a copy
@@ -70,7 +74,8 @@ class ValueLoss(LossModule):
         self._target_updater = HardUpdate(self, value_network_update_interval=1)
         self.discount = float(discount)
         self.targets = targets
-        self._fused = fused_loss_grad(value_network)
+        # the hand-written gradient is float32's
+        self._fused = fused_loss_grad(value_network) if precision == "float32" else None
 
     def update_target(self) -> None:
         """Hard update: target parameters <- the value network's."""
@@ -123,12 +128,14 @@ class ValueLoss(LossModule):
         """The value loss, with its gradient accumulated into the parameters' ``.grad``.
 
         The same as ``value_loss(state, target).backward()`` (to float32 round-off), by
-        the hand-written pass of :mod:`socialzoo.rl.fused` where it covers the network.
+        the hand-written pass of :mod:`socialzoo.rl.fused` where it covers the network
+        (float32); in bfloat16 the forward runs under autocast and autograd differentiates it.
         Returns the detached loss.
         """
         if self._fused is not None and state.dim() == 3:
             return self._fused(state, target)
-        loss = self.value_loss(state, target)
+        with forward_precision(self.precision, state.device):
+            loss = self.value_loss(state, target)
         loss.backward()
         return loss.detach()
 

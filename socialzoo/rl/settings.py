@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 from socialzoo.envs.config import EnvConfig, options_from_hydra
 from socialzoo.envs.identity import env_defaults, env_fields
 from socialzoo.networks.checkpoint import build_network, load_checkpoint
+from socialzoo.networks.precision import check_precision
 from socialzoo.rl.mappo import CRITICS
 from socialzoo.utils.devices import resolve_device
 from socialzoo.utils.io import plain
@@ -120,6 +121,11 @@ class RLSettings:
     collector: str = "process"
     policy_lag: int = 1
     threads: int = 1
+    #: Of the learner's optimizer batches (imitation and RL): "float32" (the reference) or
+    #: "bfloat16" (their forward's products under CPU autocast; weights, gradients and the
+    #: optimizer stay float32; only on hosts with native bfloat16). The collectors' action
+    #: selection is float32 either way.
+    precision: str = "float32"
 
 
 @dataclass
@@ -192,6 +198,11 @@ class TrainSettings:
         for name, (value, options) in checks.items():
             if value not in options:
                 raise ValueError(f"{name} must be one of {options}, got {value!r}")
+        check_precision(t.precision, resolve_device(self.device))
+        if t.precision != "float32" and self.policy in ACTOR_CRITIC:
+            raise ValueError(f"train.precision={t.precision!r} applies to the value learners "
+                             f"({[p for p in TRAINABLE if p not in ACTOR_CRITIC]}); "
+                             f"{self.policy!r} trains in float32")
         if t.collector == "inline" and t.policy_lag:
             raise ValueError("train.policy_lag=1 needs train.collector=process")
         for name in ("episodes", "batch_size", "batches_per_episode", "capacity",
@@ -222,6 +233,8 @@ class TrainSettings:
             il["checkpoint"] = "sha256:" + file_sha256(il["checkpoint"])
         train = dataclasses.asdict(self.train)
         del train["episodes"], train["threads"]
+        if train["precision"] == "float32":  # the runs from before the option: same hash
+            del train["precision"]
         fields = {"policy": self.policy, "network": self.network_spec(), "seed": self.seed,
                   "max_training_humans": self.max_training_humans,
                   **{f"il.{k}": v for k, v in il.items()},

@@ -73,7 +73,8 @@ class Trainer(RunBase):
                          ("il_collect", "il_train", "rl_wait", "rl_update", "rl_other"))
         self.device = resolve_device(settings.device)
         self.network = build_network(settings.network_spec()).to(self.device)
-        self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets)
+        self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets,
+                              settings.train.precision)
         self.memory = ValueMemory(settings.train.capacity, settings.train.targets,
                                   torch.Generator().manual_seed(settings.seed), self.device)
         self.optimizer: FlatSGD | None = None
