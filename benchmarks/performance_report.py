@@ -232,7 +232,7 @@ def bfloat16_section(da: dict, fv: dict) -> list[str]:
     if not da or not speed:
         return []
     rows = da["rows"]
-    out = ["## bfloat16: an option, not a lever", "",
+    out = ["## bfloat16 in the decision forward", "",
            "The learned policies' `precision=\"bfloat16\"` (off by default, refused on "
            "hosts without native bfloat16) runs the forward's products in bfloat16. Its "
            "speed against the shipped float32 path (*Levers measured* above): "
@@ -255,8 +255,7 @@ def bfloat16_section(da: dict, fv: dict) -> list[str]:
         out[-1] += (" bfloat16's 8-bit mantissa moves the values by up to "
                     f"{max(r['max_value_diff'] for r in rows):.0e}, more than the margin "
                     "between the best actions of many decisions, so it is not used for the "
-                    "study's numbers, and at these shapes it is not faster either: the "
-                    "forward stays float32.")
+                    "study's numbers: the forward stays float32.")
     return out + [""]
 
 
