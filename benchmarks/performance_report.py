@@ -14,6 +14,8 @@ host with the study's background trainings paused:
         --json docs/performance/decision_agreement_bfloat16.json
     python benchmarks/eval_speed.py --batch-size 8 --json docs/performance/eval_speed_lockstep.json
     python benchmarks/full_runs.py <finished run dirs> --json docs/performance/full_runs.json
+    python benchmarks/precision_learning.py --float32 <float32 best.pt ...> \\
+        --bfloat16 <bfloat16 best.pt> --json docs/performance/precision_learning.json
     python benchmarks/performance_report.py            # rewrites docs/performance.md
     python benchmarks/performance_report.py --check    # exit 1 if the page is stale
 
@@ -35,7 +37,8 @@ PAGE = ROOT / "docs/performance.md"
 CARDS = ROOT / "checkpoints/study"
 FILES = ("eval_speed", "train_speed", "lockstep_speed", "concurrency", "forward_variants",
          "decision_agreement")
-OPTIONAL_FILES = ("full_runs", "eval_speed_lockstep", "decision_agreement_bfloat16")
+OPTIONAL_FILES = ("full_runs", "eval_speed_lockstep", "decision_agreement_bfloat16",
+                  "precision_learning")
 # (read when present)
 #: Issue targets (ratios at 15 humans; the training batch's at the reference settings).
 FORWARD_TARGET, OVERHEAD_TARGET, BATCH_TARGET, RUN_TARGET = 0.70, 0.20, 0.75, 1.15
@@ -394,6 +397,52 @@ def training_section(ts: dict) -> list[str]:
     return out + [""]
 
 
+def _interval(stat: dict, digits: int = 3) -> str:
+    return f"{stat['mean']:.{digits}f} [{stat['low']:.{digits}f}, {stat['high']:.{digits}f}]"
+
+
+def precision_learning_section(pl: dict, ts: dict) -> list[str]:
+    """A bfloat16-trained policy against float32 runs of its setting
+    (``precision_learning.py``); empty without that result."""
+    if not pl:
+        return []
+    policies = pl["policies"]
+    setting = policies[0]["setting"]
+    out = ["## Training in bfloat16: the same learning?", "",
+           f"`benchmarks/precision_learning.py`: {setting['policy'].upper()}-"
+           f"{setting['scenario'].upper()}-{setting['human_model'].upper()} trained on the "
+           "reference schedule with `+train.precision=bfloat16` against the float32 runs of "
+           f"the setting, each `best.pt` playing the same {pl['episodes']} greedy episodes of "
+           "its training env (seed 0's test episodes, the look-ahead querying the crowd's "
+           "model). Rates carry Wilson 95 % intervals, the others Student-t.", ""]
+    table = [[p["checkpoint"], p["precision"], str(p["episode"]), _interval(p["success"]),
+              _interval(p["return"], 4), _interval(p["time_to_goal"], 2),
+              f"{p['validation'][-1]['success']:.2f}" if p["validation"] else "–"]
+             for p in policies]
+    out += _table(["policy", "trained in", "best episode", "success", "discounted return",
+                   "time to goal (s)", "last validation success"], table)
+    lines = []
+    for v in pl["verdicts"]:
+        d = v["paired_return_difference"]
+        held = [m for m, ok in v["within"].items() if ok]
+        missed = [m for m, ok in v["within"].items() if not ok]
+        lines.append(f"* against `{v['reference']}`: "
+                     + ("success and return within its intervals (equal learning)"
+                        if v["equal_learning"] else
+                        f"{' and '.join(missed)} outside its interval"
+                        + (f", {' and '.join(held)} within" if held else ""))
+                     + f"; paired return difference {d['mean']:+.4f} "
+                     f"[{d['low']:+.4f}, {d['high']:+.4f}]")
+    out += ["", *lines]
+    sarl = ts.get("results", {}).get(setting["policy"], {})
+    if sarl.get("ms_per_update_bfloat16"):
+        out += ["", f"Its batches: {sarl['ms_per_update_bfloat16']:.2f} ms in bfloat16 against "
+                f"the shipped float32 learner's {sarl['ms_per_update']:.2f} ms "
+                f"({sarl['ms_per_update'] / sarl['ms_per_update_bfloat16']:.2f}x, "
+                "*Training* above)."]
+    return out + [""]
+
+
 def concurrency_section(cc: dict) -> list[str]:
     train, test = cc["training"], cc["testing"]
     out = ["## Sharing the cores", "",
@@ -488,6 +537,8 @@ def render(data: dict[str, dict], cards: list[tuple[str, str, float]]) -> str:
     lines += bfloat16_section(data.get("decision_agreement_bfloat16") or {},
                               data["forward_variants"])
     lines += training_section(data["train_speed"])
+    lines += precision_learning_section(data.get("precision_learning") or {},
+                                        data["train_speed"])
     lines += concurrency_section(data["concurrency"])
     lines += stage_section(data["train_speed"], data["concurrency"], cards,
                            data.get("full_runs"))

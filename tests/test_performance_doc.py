@@ -121,3 +121,37 @@ def test_the_bfloat16_section_needs_both_results_and_says_whether_decisions_hold
     agreement = {**agreement, "same_action": 1000}
     text = "\n".join(report.bfloat16_section(agreement, speed))
     assert "(100.0%; meets ≥ 99.9%)" in text and "stays float32" not in text
+
+
+def test_the_precision_learning_section_states_each_verdict():
+    report = _report()
+    assert report.precision_learning_section({}, {}) == []
+
+    def stat(mean, half):
+        return {"mean": mean, "low": mean - half, "high": mean + half, "count": 500}
+
+    def policy(name, precision, success, ret):
+        return {"checkpoint": name, "precision": precision, "episode": 9000,
+                "setting": {"policy": "sarl", "scenario": "hs", "human_model": "hsfm"},
+                "success": stat(success, 0.01), "return": stat(ret, 0.004),
+                "time_to_goal": stat(19.0, 0.2), "validation": [{"success": 0.97}]}
+
+    def verdict(ref, success_ok, return_ok):
+        return {"reference": ref, "within": {"success": success_ok, "return": return_ok},
+                "equal_learning": success_ok and return_ok,
+                "paired_return_difference": {"mean": -0.002, "low": -0.005, "high": 0.001}}
+
+    pl = {"episodes": 500, "policies": [policy("f32", "float32", 0.99, 0.150),
+                                        policy("bf16", "bfloat16", 0.98, 0.147)],
+          "verdicts": [verdict("f32", True, True)]}
+    ts = {"results": {"sarl": {"ms_per_update": 3.0, "ms_per_update_bfloat16": 2.4}}}
+    text = "\n".join(report.precision_learning_section(pl, ts))
+    assert text.startswith("## Training in bfloat16") and "SARL-HS-HSFM" in text
+    assert "| bf16 | bfloat16 | 9000 | 0.980 [0.970, 0.990] | 0.1470 [0.1430, 0.1510] |" in text
+    assert "* against `f32`: success and return within its intervals (equal learning); " \
+           "paired return difference -0.0020 [-0.0050, +0.0010]" in text
+    assert "2.40 ms in bfloat16 against the shipped float32 learner's 3.00 ms (1.25x" in text
+    pl["verdicts"] = [verdict("f32", True, False)]
+    text = "\n".join(report.precision_learning_section(pl, ts))
+    assert "* against `f32`: return outside its interval, success within" in text
+    assert "equal learning" not in text
