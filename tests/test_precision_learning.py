@@ -3,21 +3,17 @@ setting, refusing checkpoints that are not what they are given as."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
+from conftest import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "checkpoints/sarl_hs_hsfm_n5_s0/best.pt"
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location(
-        "precision_learning", ROOT / "benchmarks/precision_learning.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("precision_learning")
 
 
 def _info(name, precision="float32", **setting):
