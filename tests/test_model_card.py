@@ -57,6 +57,13 @@ def test_model_card_states_setting_reduced_schedule_and_results(tmp_path):
     assert "success 0.80, collision 0.20" in card and "time to goal 21.2 s" in card
     assert "| 400 | 1.00 | 0.00 | 0.00 | 0.123 | 20.5 |" in card
     assert "commit" not in card  # the run's config names none
+    assert "human substep 0.0125 s." in card and "bfloat16" not in card
+    run = _run(tmp_path, "bf16")
+    config = OmegaConf.load(run / "config.yaml")
+    config.train.precision = "bfloat16"
+    OmegaConf.save(config, run / "config.yaml")
+    assert "human substep 0.0125 s; optimizer batches in bfloat16 " \
+        "(`+train.precision=bfloat16`), action selection in float32." in model_card(run, "x")
     full = model_card(_run(tmp_path, "full", scale=1.0, best_episode=0, commit="83b0656"), "x")
     assert "**the reference schedule**" in full and "imitation-learning weights" in full
     assert "Trained at commit `83b0656`" in full

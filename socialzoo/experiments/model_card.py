@@ -100,6 +100,7 @@ def model_card(run_dir: str | os.PathLike, shipped_as: str | os.PathLike) -> str
     humans = f"{n} {MODEL_NAMES.get(model, model)} human" + ("" if n == 1 else "s")
     seen = {True: "visible", False: "invisible"}.get(env.get("robot_visible"), "?")
     best = summary.get("best_episode", "?")
+    precision = (config.get("train") or {}).get("precision", "float32")
     best_text = ("the imitation-learning weights (no RL validation beat them)" if best == 0
                  else f"the weights of RL episode {best}")
     lines = [
@@ -109,7 +110,10 @@ def model_card(run_dir: str | os.PathLike, shipped_as: str | os.PathLike) -> str
         "scenario=cc n_humans=15", "",
         f"* **Setting**: `policy={policy}`, scenario `{scenario}`, human model `{model}`, "
         f"{humans}, seed {seed}; robot {seen} to the humans, reward mode "
-        f"`{env.get('reward_mode', '?')}`, human substep {env.get('human_dt', '?')} s.",
+        f"`{env.get('reward_mode', '?')}`, human substep {env.get('human_dt', '?')} s"
+        + ("" if precision == "float32" else
+           f"; optimizer batches in {precision} (`+train.precision={precision}`), action "
+           "selection in float32") + ".",
         f"* **Schedule**: {_schedule(config, policy)}.",
         f"* **Wall time**: {wall / 60:.1f} min of training (imitation and RL, summed over "
         f"resumed segments; CPU stolen by the host in the last segment: "
