@@ -434,6 +434,10 @@ def precision_learning_section(pl: dict, ts: dict) -> list[str]:
                      + f"; paired return difference {d['mean']:+.4f} "
                      f"[{d['low']:+.4f}, {d['high']:+.4f}]")
     out += ["", *lines]
+    if not all(v["equal_learning"] for v in pl["verdicts"]):
+        out += ["", "bfloat16 training does not pass the equal-learning check here: "
+                "`+train.precision=bfloat16` stays off by default, and the study trains in "
+                "float32."]
     sarl = ts.get("results", {}).get(setting["policy"], {})
     if sarl.get("ms_per_update_bfloat16"):
         out += ["", f"Its batches: {sarl['ms_per_update_bfloat16']:.2f} ms in bfloat16 against "

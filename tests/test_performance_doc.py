@@ -147,7 +147,9 @@ def test_the_precision_learning_section_states_each_verdict():
     assert "* against `f32`: success and return within its intervals (equal learning); " \
            "paired return difference -0.0020 [-0.0050, +0.0010]" in text
     assert "2.40 ms in bfloat16 against the shipped float32 learner's 3.00 ms (1.25x" in text
+    assert "does not pass" not in text
     pl["verdicts"] = [verdict("f32", True, False)]
     text = "\n".join(report.precision_learning_section(pl, ts))
     assert "* against `f32`: return outside its interval, success within" in text
     assert "equal learning" not in text
+    assert "does not pass the equal-learning check here" in text

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import torch
@@ -110,3 +112,17 @@ def test_bfloat16_batches_run_in_bfloat16_and_track_float32():
     assert not torch.equal(grads["float32"], grads["bfloat16"])  # it did run in bfloat16
     cosine = torch.nn.functional.cosine_similarity(grads["float32"], grads["bfloat16"], dim=0)
     assert cosine > 0.99
+
+
+def test_a_bfloat16_training_run_warns_that_it_failed_the_learning_check(tmp_path,
+                                                                          monkeypatch):
+    from socialzoo.rl.trainer import Trainer
+
+    monkeypatch.setattr(precision, "native_bfloat16", lambda device: True)
+    settings = _train_settings(precision="bfloat16", capacity=10)
+    with pytest.warns(UserWarning, match="learned less than float32"):
+        Trainer(settings, tmp_path / "bf16", progress=False, tensorboard=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Trainer(_train_settings(capacity=10), tmp_path / "fp32", progress=False,
+                tensorboard=False)

@@ -31,6 +31,7 @@ import functools
 import json
 import math
 import time
+import warnings
 from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
@@ -73,6 +74,10 @@ class Trainer(RunBase):
                          ("il_collect", "il_train", "rl_wait", "rl_update", "rl_other"))
         self.device = resolve_device(settings.device)
         self.network = build_network(settings.network_spec()).to(self.device)
+        if settings.train.precision != "float32":
+            warnings.warn(f"train.precision={settings.train.precision!r}: on SARL-HS-HSFM "
+                          "this learned less than float32 (success 0.92 against 0.99, "
+                          "docs/performance.md); the study trains in float32", stacklevel=2)
         self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets,
                               settings.train.precision)
         self.memory = ValueMemory(settings.train.capacity, settings.train.targets,
