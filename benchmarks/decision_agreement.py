@@ -61,11 +61,11 @@ class TeacherForced:
 
     def _other(self, *inputs):
         if self.against == "bfloat16":
-            self.planner.precision = "bfloat16"
+            own, self.planner.precision = self.planner.precision, "bfloat16"
             try:
                 return self.evaluate(*inputs)
             finally:
-                self.planner.precision = "float32"
+                self.planner.precision = own
         network = self.planner.network
         network.forward = network.forward_reference
         try:

@@ -141,7 +141,7 @@ def main() -> None:
           f"{'max |diff|':>10s}")
     compiled = sarl_compiled(sarl)
     bf16 = native_bfloat16(torch.device("cpu"))
-    sarl_bf16 = copy.deepcopy(sarl).to(torch.bfloat16)
+    sarl_bf16 = copy.deepcopy(sarl).to(torch.bfloat16) if bf16 else None
     if compiled is None:
         print("no C++ compiler on the PATH: the compiled variant is left out")
     if not bf16:
@@ -158,7 +158,7 @@ def main() -> None:
             if bf16:
                 sarl_fns["bfloat16"] = lambda s=states: sarl_bfloat16(sarl, s)
                 half = states.bfloat16()
-                sarl_fns["bfloat16_weights"] = lambda s=half: sarl_bf16.infer(s)[0].float()
+                sarl_fns["bfloat16_weights"] = lambda s=half, net=sarl_bf16: net.infer(s)[0].float()
             lstm_fns = {"shipped": lambda s=states: lstm(s)[1][0][-1],
                         "unrolled": lambda s=states: lstm_unrolled(lstm, s)}
             for network, fns in (("sarl", sarl_fns), ("lstm_rl", lstm_fns)):

@@ -208,6 +208,24 @@ def lockstep_forward_section(ev: dict) -> list[str]:
     return out
 
 
+def _agreement_table(rows: list[dict], last: str, gaps) -> list[str]:
+    """One line per setting of a ``decision_agreement`` run; ``gaps`` renders a row's
+    top-2 gaps of the differing decisions as the ``last`` column."""
+    table = [[f"{r['scenario'].upper()}, {r['human_model'].upper()}", str(r["n_humans"]),
+              str(r["decisions"]), str(r["same_action"]), f"{r['max_value_diff']:.1e}",
+              gaps(r["disagreement_top2_gaps"]) if r["disagreement_top2_gaps"] else "–"]
+             for r in rows]
+    return _table(["setting", "N", "decisions", "same action", "max value diff", last], table)
+
+
+def _agreement_share(da: dict, digits: int) -> str:
+    """The sentence "X of Y decisions take the same action (share; the verdict)"."""
+    share = da["same_action"] / da["decisions"]
+    met = "meets" if share >= AGREEMENT_TARGET else "misses"
+    return (f"{da['same_action']:,} of {da['decisions']:,} decisions take the same action "
+            f"({share:.{digits}%}; {met} ≥ {AGREEMENT_TARGET:.1%}).")
+
+
 def agreement_section(da: dict) -> list[str]:
     rows = da["rows"]
     out = ["## Same decisions as the literal network", "",
@@ -216,16 +234,9 @@ def agreement_section(da: dict) -> list[str]:
            "decision's 81 candidates are scored teacher-forced by the literal network "
            "(`forward_reference`) too. *Top-2 gap*: for a decision whose greedy action "
            "differs, the fast values' margin between their two best actions.", ""]
-    table = [[f"{r['scenario'].upper()}, {r['human_model'].upper()}", str(r["n_humans"]),
-              str(r["decisions"]), str(r["same_action"]), f"{r['max_value_diff']:.1e}",
-              ", ".join(f"{g:.1e}" for g in r["disagreement_top2_gaps"]) or "–"]
-             for r in rows]
-    out += _table(["setting", "N", "decisions", "same action", "max value diff",
-                   "top-2 gaps of the differing ones"], table)
-    share = da["same_action"] / da["decisions"]
-    met = "meets" if share >= AGREEMENT_TARGET else "misses"
-    return out + ["", f"{da['same_action']:,} of {da['decisions']:,} decisions take the same "
-                  f"action ({share:.3%}; {met} ≥ {AGREEMENT_TARGET:.1%}).", ""]
+    out += _agreement_table(rows, "top-2 gaps of the differing ones",
+                            lambda gaps: ", ".join(f"{g:.1e}" for g in gaps))
+    return out + ["", _agreement_share(da, 3), ""]
 
 
 def bfloat16_section(da: dict, fv: dict) -> list[str]:
@@ -244,17 +255,10 @@ def bfloat16_section(da: dict, fv: dict) -> list[str]:
            f"bfloat16` plays {rows[0]['trials']} test episodes per setting with the shipped "
            f"SARL (`{da['checkpoint']}`, float32 deciding) and scores every decision's 81 "
            "candidates teacher-forced in bfloat16 too.", ""]
-    table = [[f"{r['scenario'].upper()}, {r['human_model'].upper()}", str(r["n_humans"]),
-              str(r["decisions"]), str(r["same_action"]), f"{r['max_value_diff']:.1e}",
-              f"{max(r['disagreement_top2_gaps']):.1e}" if r["disagreement_top2_gaps"]
-              else "–"] for r in rows]
-    out += _table(["setting", "N", "decisions", "same action", "max value diff",
-                   "largest top-2 gap of the differing ones"], table)
-    share = da["same_action"] / da["decisions"]
-    met = "meets" if share >= AGREEMENT_TARGET else "misses"
-    out += ["", f"{da['same_action']:,} of {da['decisions']:,} decisions take the same action "
-            f"({share:.1%}; {met} ≥ {AGREEMENT_TARGET:.1%})."]
-    if share < AGREEMENT_TARGET:
+    out += _agreement_table(rows, "largest top-2 gap of the differing ones",
+                            lambda gaps: f"{max(gaps):.1e}")
+    out += ["", _agreement_share(da, 1)]
+    if da["same_action"] / da["decisions"] < AGREEMENT_TARGET:
         out[-1] += (" bfloat16's 8-bit mantissa moves the values by up to "
                     f"{max(r['max_value_diff'] for r in rows):.0e}, more than the margin "
                     "between the best actions of many decisions, so it is not used for the "

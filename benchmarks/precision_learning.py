@@ -65,19 +65,18 @@ def check_comparable(infos: list[dict], precisions: list[str]) -> None:
                              f"runs of one training setting")
 
 
-def describe(checkpoint: Path) -> dict:
-    """A checkpoint's training precision, episode and training setting (read, not played)."""
-    data = load_checkpoint(checkpoint)
+def describe(checkpoint: Path, data: dict) -> dict:
+    """A checkpoint's training precision, episode and training setting (``data``: its
+    loaded contents)."""
     precision = ((data.get("config") or {}).get("train") or {}).get("precision", "float32")
     setting = {k: data["env"].get(k) for k in SETTING_KEYS} | {"policy": data.get("policy")}
     return {"checkpoint": str(checkpoint), "precision": precision,
             "episode": int(data["episode"]), "setting": setting}
 
 
-def play(checkpoint: Path, seeds: list[int]) -> dict[str, np.ndarray]:
+def play(data: dict, seeds: list[int]) -> dict[str, np.ndarray]:
     """Per-episode success (0/1), discounted return and time to goal (successes only, s)
-    of the checkpoint's greedy episodes in its training env."""
-    data = load_checkpoint(checkpoint)
+    of a loaded checkpoint's greedy episodes in its training env."""
     collector = EpisodeCollector(EnvConfig.from_kwargs(**data["env"]),
                                  network_from_checkpoint(data).eval(), seed=0,
                                  predictor="model")
@@ -105,11 +104,12 @@ def main() -> None:
     load = os.getloadavg()
     seeds = [episode_seed(0, "test", k) for k in range(args.episodes)]
     paths = [*args.float32, args.bfloat16]
-    infos = [describe(path) for path in paths]
+    loaded = [load_checkpoint(path) for path in paths]
+    infos = [describe(path, data) for path, data in zip(paths, loaded, strict=True)]
     check_comparable(infos, ["float32"] * len(args.float32) + ["bfloat16"])
     policies, returns = [], {}
-    for path, info in zip(paths, infos, strict=True):
-        values = play(path, seeds)
+    for path, info, data in zip(paths, infos, loaded, strict=True):
+        values = play(data, seeds)
         returns[str(path)] = values["return"]
         row = {**info, "validation": validation_curve(path)}
         for metric in METRICS:

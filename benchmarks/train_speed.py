@@ -112,7 +112,8 @@ def bench_updates(policy: str, demos, n_updates: int,
                   mode: str = "learner") -> tuple[float, float]:
     """(wall, CPU) seconds per optimizer batch, each the best of 3 repeats, of the
     learner's loop (``mode="learner"``), the same loop with autograd's gradient
-    (``"autograd"``), that under bfloat16 autocast (``"bfloat16"``) or a textbook loop
+    (``"autograd"``), the learner's loop with ``train.precision="bfloat16"``
+    (``"bfloat16"``: autograd under autocast) or a textbook loop
     (``"plain"``). The CPU time is the thread's own
     (``time.thread_time``): other processes sharing the cores do not inflate it."""
     if mode not in UPDATE_MODES:
@@ -121,7 +122,8 @@ def bench_updates(policy: str, demos, n_updates: int,
     cfg = train_env(POLICIES[policy])
     torch.manual_seed(0)
     net = build_network({"kind": policy, "dims": {}})
-    loss = ValueLoss(net, cfg.discount)
+    loss = ValueLoss(net, cfg.discount,
+                     precision="bfloat16" if mode == "bfloat16" else "float32")
     memory = value_memory(policy, demos)
     if plain:  # the textbook loop: literal forward, torch.optim.SGD, a fresh batch each time
         forward = getattr(net, "forward_reference", net.forward)
@@ -140,11 +142,6 @@ def bench_updates(policy: str, demos, n_updates: int,
         if mode == "autograd":
             def step(state, value):
                 loss.value_loss(state, value).backward()
-        elif mode == "bfloat16":
-            def step(state, value):
-                with torch.autocast("cpu", dtype=torch.bfloat16):
-                    batch_loss = loss.value_loss(state, value)
-                batch_loss.backward()
 
         def run(n):
             data = memory.sample(n, BATCH)

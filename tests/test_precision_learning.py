@@ -35,7 +35,7 @@ def test_checkpoints_must_be_what_they_are_given_as():
 
 def test_a_shipped_checkpoint_describes_itself_and_finds_its_curve(tmp_path):
     pl = _module()
-    info = pl.describe(SHIPPED)
+    info = pl.describe(SHIPPED, pl.load_checkpoint(SHIPPED))
     assert info["precision"] == "float32"
     assert info["setting"] == _info("x")["setting"]
     curve = pl.validation_curve(SHIPPED)  # validation.csv beside the shipped best.pt

@@ -134,8 +134,11 @@ class ValueLoss(LossModule):
         """
         if self._fused is not None and state.dim() == 3:
             return self._fused(state, target)
-        with forward_precision(self.precision, state.device):
+        if self.precision == "float32":
             loss = self.value_loss(state, target)
+        else:
+            with forward_precision(self.precision, state.device):
+                loss = self.value_loss(state, target)
         loss.backward()
         return loss.detach()
 

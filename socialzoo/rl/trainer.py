@@ -76,8 +76,8 @@ class Trainer(RunBase):
         self.network = build_network(settings.network_spec()).to(self.device)
         if settings.train.precision != "float32":
             warnings.warn(f"train.precision={settings.train.precision!r}: on SARL-HS-HSFM "
-                          "this learned less than float32 (success 0.92 against 0.99, "
-                          "docs/performance.md); the study trains in float32", stacklevel=2)
+                          "this learned less than float32 (docs/performance.md, \"Training "
+                          "in bfloat16\"); the study trains in float32", stacklevel=2)
         self.loss = ValueLoss(self.network, settings.env.discount, settings.train.targets,
                               settings.train.precision)
         self.memory = ValueMemory(settings.train.capacity, settings.train.targets,
